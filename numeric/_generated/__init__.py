@@ -1,0 +1,1 @@
+"""Committed generated assembly modules (see symbolic.codegen). Do not edit."""

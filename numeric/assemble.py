@@ -1,0 +1,99 @@
+"""Banded systems from generated kernels, in float64, exact rationals or mpmath.
+
+:func:`assemble` calls a generated kernel's ``values``, ``banded`` and ``rhs`` functions; the
+matrix is held in the ``scipy.linalg.solve_banded`` layout ``ab[u + i - j, j] = A[i, j]`` with the
+rows exactly as the paper writes them (sections 5.2–5.4). No coefficient is typed here.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+from types import ModuleType
+
+import numpy as np
+
+ARITHMETICS = ("float64", "exact", "mpmath")
+
+
+@dataclass
+class System:
+    """A banded linear system A U = r of one method on one grid."""
+
+    kernel: ModuleType
+    n1: int
+    nd: int
+    n2: int
+    h: object
+    ab: np.ndarray
+    lower: int
+    upper: int
+    rhs: np.ndarray
+    arithmetic: str
+
+    @property
+    def size(self) -> int:
+        return self.ab.shape[1]
+
+    @property
+    def n(self) -> int:
+        return self.n1 + self.nd + self.n2
+
+    def to_grid(self, U) -> np.ndarray:
+        return self.kernel.to_grid(self.n1, self.nd, self.n2, np.asarray(U) if not isinstance(U, np.ndarray) else U)
+
+    def sparse(self):
+        """The matrix as scipy.sparse CSR (float64 systems)."""
+        import scipy.sparse as sps
+        offsets = np.arange(self.upper, -self.lower - 1, -1)
+        return sps.dia_matrix((np.asarray(self.ab, dtype=float), offsets), shape=(self.size, self.size)).tocsr()
+
+    def dense(self) -> np.ndarray:
+        """Dense copy, for small diagnostics only."""
+        return self.sparse().toarray()
+
+
+def number_type(arithmetic: str, dps: int | None = None):
+    """(convert, exact-pair converter) for an arithmetic."""
+    if arithmetic == "float64":
+        return float, None
+    if arithmetic == "exact":
+        return Fraction, Fraction
+    if arithmetic == "mpmath":
+        import mpmath
+
+        def to_mpf(value):
+            if isinstance(value, Fraction):
+                return mpmath.mpf(value.numerator) / value.denominator
+            return mpmath.mpf(value)
+        return to_mpf, lambda p, q: mpmath.mpf(p) / q
+    raise ValueError(f"unknown arithmetic {arithmetic!r}")
+
+
+def assemble(kernel: ModuleType, n1: int, nd: int, n2: int, h, E, fb, g=0, u0=0, ul=0,
+             arithmetic: str = "float64", kappa_factor=1) -> System:
+    """Assemble the kernel's system on sizes (n1, nd, n2) with spacing h and modulus E.
+
+    ``fb`` holds f_b at the grid nodes 0..n (an array of floats, Fractions or mpf); ``g`` is the
+    traction at ℓ, ``u0``/``ul`` the Dirichlet data. ``kappa_factor`` scales κ (κδ²/2 = E ×
+    kappa_factor), for the κ study of section 6.3. Values are converted to the arithmetic's number
+    type; for ``mpmath`` the caller sets the working precision.
+    """
+    conv, exact = number_type(arithmetic)
+    one, E, h, K = conv(1), conv(E), conv(h), conv(E) * conv(kappa_factor)
+    V = kernel.values(one, E, h, K, exact)
+    size = kernel.size(n1, nd, n2)
+    lower, upper = kernel.bands(n1, nd, n2)
+    dtype = float if arithmetic == "float64" else object
+    ab = np.zeros((lower + upper + 1, size), dtype=dtype)
+    if dtype is object:
+        ab[:] = conv(0)
+        V = np.asarray(V, dtype=object)
+    kernel.banded(n1, nd, n2, V, ab)
+    rhs = np.zeros(size, dtype=dtype)
+    if dtype is object:
+        rhs[:] = conv(0)
+        fb = np.asarray([conv(v) for v in fb], dtype=object)
+    else:
+        fb = np.asarray(fb, dtype=float)
+    kernel.rhs(n1, nd, n2, fb, conv(g), conv(u0), conv(ul), rhs)
+    return System(kernel, n1, nd, n2, h, ab, lower, upper, rhs, arithmetic)

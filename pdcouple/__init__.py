@@ -1,0 +1,1 @@
+"""pdcouple: orchestration of the symbolic and numeric layers (CLI, cases, scenes, studies)."""

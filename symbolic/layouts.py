@@ -1,0 +1,324 @@
+"""Degree-of-freedom layouts (eqs. 32 and 49) and the rows of each method, as data.
+
+A :class:`Layout` lists the copies of the displacement (blocks of unknowns on node ranges) and the
+row blocks of the linear system in the order the paper writes them (sections 5.2–5.4), so that the
+matrix is banded with a bandwidth of O(m). Nodes are written relative to four anchors: the ends
+0 and ℓ and the interfaces a and b (grid indices 0, n1, n1 + nd and n). Everything else is derived
+from this data: the generated assembly code (``codegen``), the size rules that reject a bar too
+short for a method (:func:`check_sizes`), and the load vector structure.
+
+Methods: FDM (the reference, eqs. 1–3), MDCM (eqs. 33–39), MSCM (eqs. 40–48, in the ``text`` and
+``published`` variants of the discretization notes) and VHCM (eqs. 50–62, node a + k h with
+horizon min(k, m) h).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from .errors import InputError
+from .stencils import Stencil, central_second, finite_difference, one_sided_first, pd_trapezoid
+
+METHODS = ("FDM", "MDCM", "MSCM", "VHCM")
+BCS = ("mixed", "dirichlet")
+VARIANTS = ("text", "published")
+
+ANCHORS = {"0": (0, 0, 0), "a": (1, 0, 0), "b": (1, 1, 0), "l": (1, 1, 1)}
+ANCHOR_CODE = {"0": "0", "a": "n1", "b": "n1 + nd", "l": "n"}
+SIZE_NAMES = ("a", "b − a", "ℓ − b")
+
+# Physical coefficient of a term: 1, E, or K = κδ²/2 (= E for the nominal κ = 2E/δ², eq. 9).
+COEFFICIENTS = ("1", "E", "K")
+
+
+@dataclass(frozen=True)
+class Node:
+    """Grid node ``anchor + offset``."""
+
+    anchor: str
+    offset: int = 0
+
+    def code(self) -> str:
+        base = ANCHOR_CODE[self.anchor]
+        if self.offset == 0:
+            return base
+        if base == "0":
+            return str(self.offset)
+        return f"{base} {'+' if self.offset > 0 else '-'} {abs(self.offset)}"
+
+    def vector(self) -> tuple[int, int, int, int]:
+        """(c_n1, c_nd, c_n2, constant) with node index = c · (n1, nd, n2) + constant."""
+        return (*ANCHORS[self.anchor], self.offset)
+
+    def __str__(self) -> str:
+        name = {"0": "0", "a": "a", "b": "b", "l": "ℓ"}[self.anchor]
+        return name if not self.offset else f"{name}{self.offset:+d}h"
+
+
+@dataclass(frozen=True)
+class Copy:
+    """A block of unknowns: one copy of the displacement on the nodes first..last."""
+
+    name: str
+    first: Node
+    last: Node
+    description: str
+
+
+@dataclass(frozen=True)
+class Term:
+    """factor × coefficient × stencil, applied to ``copy`` at the row's node.
+
+    ``family`` (VHCM) replaces ``stencil`` by one stencil per node horizon q = 1..m, chosen at
+    node k by q(k) = min(k - n1, m, n1 + nd - k).
+    """
+
+    copy: str
+    factor: int
+    coefficient: str
+    stencil: Stencil | None = None
+    family: tuple[Stencil, ...] = ()
+
+    @property
+    def stencils(self) -> tuple[Stencil, ...]:
+        return self.family or (self.stencil,)
+
+    @property
+    def derivative(self) -> int:
+        return self.stencils[0].derivative
+
+    @property
+    def offset_range(self) -> tuple[int, int]:
+        """Offsets the term reaches; a family's horizon q(k) is clipped to stay inside [a, b]."""
+        offsets = [o for s in self.stencils[:1] for o in s.offsets]
+        return min(offsets), max(offsets)
+
+
+@dataclass(frozen=True)
+class RowBlock:
+    """Equations on the nodes first..last (inclusive), one row per node, right-hand side ``rhs``.
+
+    ``rhs``: ``fb`` (body force at the row's node), ``g`` (traction), ``u0``/``ul`` (Dirichlet
+    data at 0/ℓ) or ``0``.
+    """
+
+    title: str
+    equation: str
+    first: Node
+    last: Node
+    terms: tuple[Term, ...]
+    rhs: str
+
+    @property
+    def formula(self) -> str:
+        parts = []
+        for t in self.terms:
+            sign = "-" if t.factor < 0 else "+"
+            coef = {"1": "", "E": "E ", "K": "(κδ²/2) "}[t.coefficient]
+            if t.family:
+                op = f"PD_q[u_{t.copy}]"
+            elif t.stencil.derivative == 0:
+                op = f"u_{t.copy}"
+            else:
+                op = f"{t.stencil.name}[u_{t.copy}]"
+            parts.append(f"{sign} {coef}{op}")
+        text = " ".join(parts).lstrip("+ ")
+        return f"{text} = {self.rhs}"
+
+
+@dataclass(frozen=True)
+class Layout:
+    method: str
+    bc: str
+    variant: str
+    m: int
+    copies: tuple[Copy, ...]
+    rows: tuple[RowBlock, ...]
+
+    @property
+    def key(self) -> str:
+        variant = f"_{self.variant}" if self.method == "MSCM" else ""
+        m = f"_m{self.m}" if self.method != "FDM" else ""
+        return f"{self.method.lower()}{variant}_{self.bc}{m}"
+
+    def canonical(self) -> str:
+        """A canonical text of everything that determines the generated code."""
+        lines = [f"method={self.method} bc={self.bc} variant={self.variant} m={self.m}"]
+        for c in self.copies:
+            lines.append(f"copy {c.name} {c.first.vector()} {c.last.vector()}")
+        for r in self.rows:
+            lines.append(f"rows {r.first.vector()} {r.last.vector()} rhs={r.rhs}")
+            for t in r.terms:
+                for s in t.stencils:
+                    lines.append(f"  term {t.copy} {t.factor} {t.coefficient} {s.derivative} "
+                                 f"{s.offsets} {tuple(str(w) for w in s.weights)} family={bool(t.family)}")
+        return "\n".join(lines)
+
+
+VALUE = finite_difference(0, (0,), "value")
+
+
+def _value(copy: str, factor: int = 1) -> Term:
+    return Term(copy, factor, "1", VALUE)
+
+
+def _laplacian(copy: str, first: Node, last: Node, equation: str, where: str) -> RowBlock:
+    return RowBlock(f"finite differences in {where}", equation, first, last,
+                    (Term(copy, -1, "E", central_second()),), "fb")
+
+
+def _boundary_rows(bc: str, left_copy: str, copy: str, first_interior: Node) -> tuple[tuple[RowBlock, ...], tuple[RowBlock, ...]]:
+    """The Dirichlet row at 0, and the right part: finite differences up to ℓ − h and the BC row at ℓ."""
+    left = (RowBlock("Dirichlet condition at x = 0", "33", Node("0"), Node("0"), (_value(left_copy),), "u0"),)
+    right = (_laplacian(copy, first_interior, Node("l", -1), "34, 38", "Ω₂" if copy == "R" else "Ω"),)
+    if bc == "mixed":
+        right += (RowBlock("Neumann condition at x = ℓ", "39", Node("l"), Node("l"),
+                           (Term(copy, 1, "E", one_sided_first("backward")),), "g"),)
+    else:
+        right += (RowBlock("Dirichlet condition at x = ℓ", "2", Node("l"), Node("l"), (_value(copy),), "ul"),)
+    return left, right
+
+
+def _stress(node_first: Node, node_last: Node, side: str, pd_coefficient: str, equation: str, where: str) -> RowBlock:
+    """σ_h^± of the PD copy matched with E u' of the FD copy taken into Ω_e (eqs. 43, 45, 53, 57)."""
+    pd_dir, fd_dir, fd_copy = ("forward", "backward", "L") if side == "a" else ("backward", "forward", "R")
+    return RowBlock(f"stress matching {where}", equation, node_first, node_last,
+                    (Term("P", 1, pd_coefficient, one_sided_first(pd_dir)),
+                     Term(fd_copy, -1, "E", one_sided_first(fd_dir))), "0")
+
+
+def build_layout(method: str, bc: str, m: int, variant: str = "text") -> Layout:
+    """The layout and row blocks of ``method`` with m = δ/h, in the paper's row order."""
+    if method not in METHODS:
+        raise InputError("--method", f"unknown method {method!r}; choose from {', '.join(METHODS)}")
+    if bc not in BCS:
+        raise InputError("--bc", f"unknown boundary condition {bc!r}; choose from {', '.join(BCS)}")
+    if variant not in VARIANTS:
+        raise InputError("--variant", f"unknown variant {variant!r}; choose from {', '.join(VARIANTS)}")
+    if not isinstance(m, int) or m < 1:
+        raise InputError("--m", f"m = δ/h must be an integer ≥ 1, got {m!r}")
+    variant = variant if method == "MSCM" else "text"
+    if method == "FDM":
+        left, right = _boundary_rows(bc, "G", "G", Node("0", 1))
+        copies = (Copy("G", Node("0"), Node("l"), "finite-difference displacement on [0, ℓ]"),)
+        return Layout("FDM", bc, "text", m, copies, left + right)
+
+    overlap = 0 if method == "VHCM" else m
+    copies = (Copy("L", Node("0"), Node("a"), "finite-difference displacement on [0, a]"),
+              Copy("P", Node("a", -overlap), Node("b", overlap),
+                   "peridynamic displacement on [a − δ, b + δ]" if overlap else "peridynamic displacement on [a, b]"),
+              Copy("R", Node("b"), Node("l"), "finite-difference displacement on [b, ℓ]"))
+    left, right = _boundary_rows(bc, "L", "R", Node("b", 1))
+    left += (_laplacian("L", Node("0", 1), Node("a", -1), "34", "Ω₁"),)
+    pd = Term("P", -1, "K", pd_trapezoid(m))
+    if method == "MDCM":
+        middle = (
+            RowBlock("displacement matching on the closed overlap Γ_a", "35", Node("a", -m), Node("a"),
+                     (_value("L"), _value("P", -1)), "0"),
+            RowBlock("peridynamics on the closed [a, b]", "36", Node("a"), Node("b"), (pd,), "fb"),
+            RowBlock("displacement matching on the closed overlap Γ_b", "37", Node("b"), Node("b", m),
+                     (_value("P"), _value("R", -1)), "0"),
+        )
+    elif method == "MSCM":
+        text = variant == "text"
+        middle = (
+            RowBlock("displacement matching at x = a", "42", Node("a"), Node("a"), (_value("L"), _value("P", -1)), "0"),
+            _stress(Node("a", -m), Node("a", 0 if text else -1), "a", "K", "43",
+                    "on Γ̄_a" if text else "on a − δ .. a − h"),
+            RowBlock("peridynamics on " + ("the open (a, b)" if text else "the closed [a, b]"), "44",
+                     Node("a", 1 if text else 0), Node("b", -1 if text else 0), (pd,), "fb"),
+            _stress(Node("b", 0 if text else 1), Node("b", m), "b", "K", "45",
+                    "on Γ̄_b" if text else "on b + h .. b + δ"),
+            RowBlock("displacement matching at x = b", "46", Node("b"), Node("b"), (_value("P"), _value("R", -1)), "0"),
+        )
+    else:
+        family = tuple(pd_trapezoid(q) for q in range(1, m + 1))
+        middle = (
+            RowBlock("displacement matching at x = a", "52", Node("a"), Node("a"), (_value("L"), _value("P", -1)), "0"),
+            _stress(Node("a"), Node("a"), "a", "E", "53, 61", "at x = a"),
+            RowBlock("peridynamics with variable horizon min(k, m) h on the open (a, b)", "54–56",
+                     Node("a", 1), Node("b", -1), (Term("P", -1, "K", family=family),), "fb"),
+            _stress(Node("b"), Node("b"), "b", "E", "57, 62", "at x = b"),
+            RowBlock("displacement matching at x = b", "58", Node("b"), Node("b"), (_value("P"), _value("R", -1)), "0"),
+        )
+    return Layout(method, bc, variant, m, copies, left + middle + right)
+
+
+@dataclass(frozen=True)
+class SizeRule:
+    """c · (n1, nd, n2) ≥ bound, with the human reason."""
+
+    coeffs: tuple[int, int, int]
+    bound: int
+    reason: str
+
+    def holds(self, sizes: tuple[int, int, int]) -> bool:
+        return sum(c * s for c, s in zip(self.coeffs, sizes)) >= self.bound
+
+    def describe(self, m: int) -> str:
+        if sum(1 for c in self.coeffs if c) == 1:
+            i = next(i for i, c in enumerate(self.coeffs) if c)
+            lhs = SIZE_NAMES[i]
+            rhs = _in_delta(self.bound // self.coeffs[i] if self.bound % self.coeffs[i] == 0 else self.bound, m)
+            return f"{lhs} ≥ {rhs}"
+        return " + ".join(f"{c}·{n}" for c, n in zip(self.coeffs, SIZE_NAMES) if c) + f" ≥ {self.bound}h"
+
+
+def _in_delta(k: int, m: int) -> str:
+    """k grid spacings written in δ and h, e.g. 'δ + 3h'."""
+    q, r = divmod(k, m)
+    if q == 0:
+        return f"{r}h"
+    lead = "δ" if q == 1 else f"{q}δ"
+    return lead if r == 0 else f"{lead} + {r}h"
+
+
+def size_rules(layout: Layout) -> tuple[SizeRule, ...]:
+    """Every term of every non-empty row block must stay inside its copy, and b − a ≥ h."""
+    copies = {c.name: c for c in layout.copies}
+    rules = {}
+    if layout.method != "FDM":
+        rules[((0, 1, 0), 1)] = "the interfaces must satisfy a < b"
+        rules[((1, 0, 0), 1)] = "the interface a must lie inside the bar"
+        rules[((0, 0, 1), 1)] = "the interface b must lie inside the bar"
+    for block in layout.rows:
+        for term in block.terms:
+            lo, hi = term.offset_range
+            copy = copies[term.copy]
+            for node, off, edge, sign in ((block.first, lo, copy.first, 1), (block.last, hi, copy.last, -1)):
+                nv, ev = node.vector(), edge.vector()
+                coeffs = tuple(sign * (nv[i] - ev[i]) for i in range(3))
+                bound = -sign * (nv[3] + off - ev[3])
+                if all(c >= 0 for c in coeffs) and bound <= 0:
+                    continue
+                if any(coeffs):
+                    rules.setdefault((coeffs, bound), f"{block.title} (eq. {block.equation}) reaches outside "
+                                                      f"the copy {copy.name}: {copy.description}")
+                elif bound > 0:
+                    raise AssertionError(f"{layout.key}: a term leaves its copy for every size")
+    return tuple(SizeRule(c, b, why) for (c, b), why in rules.items())
+
+
+def check_sizes(layout: Layout, n1: int, nd: int, n2: int) -> None:
+    """Raise InputError naming the first size rule that (n1, nd, n2) breaks."""
+    sizes = (n1, nd, n2)
+    for rule in size_rules(layout):
+        if not rule.holds(sizes):
+            argument = {0: "--a", 1: "--b", 2: "--b"}[next(i for i, c in enumerate(rule.coeffs) if c)]
+            raise InputError(argument, f"{layout.method} with m = {layout.m} needs {rule.describe(layout.m)} "
+                                       f"({rule.reason})")
+
+
+def row_count(layout: Layout, n1: int, nd: int, n2: int) -> int:
+    sizes = (n1, nd, n2, 1)
+    def idx(node):
+        return sum(c * s for c, s in zip(node.vector(), sizes))
+    return sum(max(0, idx(r.last) - idx(r.first) + 1) for r in layout.rows)
+
+
+def dof_count(layout: Layout, n1: int, nd: int, n2: int) -> int:
+    sizes = (n1, nd, n2, 1)
+    def idx(node):
+        return sum(c * s for c, s in zip(node.vector(), sizes))
+    return sum(idx(c.last) - idx(c.first) + 1 for c in layout.copies)
