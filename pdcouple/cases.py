@@ -117,7 +117,8 @@ def kernel(method: str, bc: str, m: int, variant: str = "text"):
 
 
 @lru_cache(maxsize=64)
-def _manufactured(solution: str, E: Fraction):
+def manufactured_solution(solution: str, E: Fraction):
+    """The parsed manufactured solution with f_b and g (symbolic.manufactured), cached."""
     from symbolic.manufactured import manufactured
     return manufactured(solution, E)
 
@@ -142,7 +143,7 @@ class Loads:
 
 
 def loads(case: Case, n: int) -> Loads:
-    man = _manufactured(case.solution, case.E)
+    man = manufactured_solution(case.solution, case.E)
     nodes = [k * case.h for k in range(n + 1)] if case.arithmetic != "float64" else None
     if case.arithmetic == "float64":
         xs = np.arange(n + 1) * float(case.h)

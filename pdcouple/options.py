@@ -1,0 +1,76 @@
+"""The one table of options shared by the CLI and the scene files: name, help, default, parser.
+
+Each entry parses a raw string (or scene value) into the exact value the cases use, raising
+``InputError`` that names the argument. ``pdcouple solve`` builds its argparse parser from it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+from symbolic.errors import InputError
+from symbolic.layouts import BCS, METHODS, VARIANTS
+from symbolic.numbers import parse_int, parse_positive, parse_rational, split_list
+
+from .cases import parse_arithmetic
+
+
+def _choices(name: str, allowed: tuple[str, ...]):
+    def parse(text):
+        items = split_list(text) if isinstance(text, str) else list(text)
+        if not items:
+            raise InputError(name, f"needs at least one of {', '.join(allowed)}")
+        for item in items:
+            if item not in allowed:
+                raise InputError(name, f"unknown value {item!r}; choose from {', '.join(allowed)}")
+        return items
+    return parse
+
+
+def _one_of(name: str, allowed: tuple[str, ...]):
+    def parse(text):
+        if text not in allowed:
+            raise InputError(name, f"unknown value {text!r}; choose from {', '.join(allowed)}")
+        return text
+    return parse
+
+
+def _rational_list(name: str):
+    def parse(text):
+        items = split_list(text) if isinstance(text, str) else list(text)
+        if not items:
+            raise InputError(name, "needs at least one value")
+        return [parse_positive(item, name) for item in items]
+    return parse
+
+
+def _int_list(name: str):
+    def parse(text):
+        items = split_list(text) if isinstance(text, str) else list(text)
+        if not items:
+            raise InputError(name, "needs at least one value")
+        return [parse_int(item, name, minimum=1, maximum=4096) for item in items]
+    return parse
+
+
+@dataclass(frozen=True)
+class Option:
+    name: str
+    help: str
+    default: object
+    parse: Callable
+
+
+SOLVE_OPTIONS = (
+    Option("--method", "comma-separated methods: " + ", ".join(METHODS), "MDCM,MSCM,VHCM", _choices("--method", METHODS)),
+    Option("--bc", "boundary conditions: " + " or ".join(BCS), "mixed", _one_of("--bc", BCS)),
+    Option("--solution", "manufactured solution u(x), e.g. 'x**4'", "x**4", lambda t: t),
+    Option("--length", "bar length ℓ (exact rational)", "3", lambda t: parse_positive(t, "--length")),
+    Option("--a", "left interface a", "1", lambda t: parse_rational(t, "--a")),
+    Option("--b", "right interface b", "2", lambda t: parse_rational(t, "--b")),
+    Option("--delta", "comma-separated horizons δ, e.g. 1/8,1/16", "1/8", _rational_list("--delta")),
+    Option("--m", "comma-separated ratios m = δ/h", "2", _int_list("--m")),
+    Option("--E", "modulus of elasticity", "1", lambda t: parse_positive(t, "--E")),
+    Option("--variant", "MSCM discretization: text or published", "text", _one_of("--variant", VARIANTS)),
+    Option("--arithmetic", "float64, exact or mpmath:DIGITS", "float64", parse_arithmetic),
+)
