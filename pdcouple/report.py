@@ -23,7 +23,9 @@ def _exact_str(value) -> str:
 def parse_solve_args(args) -> tuple[list[Case], dict]:
     raw = {opt.name.lstrip("-"): opt.parse(getattr(args, opt.name.lstrip("-"))) for opt in SOLVE_OPTIONS}
     arithmetic, dps = raw["arithmetic"]
-    manufactured_solution(raw["solution"], raw["E"])
+    man = manufactured_solution(raw["solution"], raw["E"])
+    if arithmetic == "exact":
+        man.exact(man.fb)
     cases = []
     for delta in raw["delta"]:
         for m in raw["m"]:

@@ -70,7 +70,7 @@ class Manufactured:
         num, den = sp.fraction(sp.together(expr))
         try:
             pn, pd = sp.Poly(num, x, domain="QQ"), sp.Poly(den, x, domain="QQ")
-        except (sp.PolificationFailed, sp.CoercionFailed, sp.GeneratorsNeeded, sp.DomainError):
+        except (sp.PolificationFailed, sp.PolynomialError, sp.CoercionFailed, sp.GeneratorsNeeded, sp.DomainError):
             raise InputError(argument, f"exact arithmetic needs a solution whose derivatives are rational functions "
                                        f"with rational coefficients; {self.text!r} is not (use mpmath:50)") from None
         fn, fd = _horner([_fraction(c) for c in pn.all_coeffs()]), _horner([_fraction(c) for c in pd.all_coeffs()])
