@@ -1,0 +1,57 @@
+"""The three solvers agree: exact (python-flint and the Fraction fallback), mpmath and float64."""
+from __future__ import annotations
+
+from fractions import Fraction
+
+import mpmath
+import numpy as np
+import pytest
+
+from numeric import assemble
+from numeric.solve import have_flint, solve_exact, solve_float, solve_mpmath
+from pdcouple.cases import kernel
+
+
+def _system(arithmetic, method="MSCM", variant="published", m=4):
+    n1, nd, n2 = 8 * m // 2 + 4, 10, 9
+    h = Fraction(1, 3 * m)
+    xs = [k * h for k in range(n1 + nd + n2 + 1)]
+    fb = [-12 * t * t + Fraction(1, 7) for t in xs]
+    return assemble(kernel(method, "mixed", m, variant), n1, nd, n2, h, Fraction(5, 3), fb, Fraction(9, 2),
+                    Fraction(1, 3), 0, arithmetic)
+
+
+@pytest.mark.skipif(not have_flint(), reason="python-flint not installed")
+def test_flint_and_fraction_fallback_agree_exactly():
+    system = _system("exact")
+    a = solve_exact(system, use_flint=True)
+    b = solve_exact(system, use_flint=False)
+    assert all(isinstance(v, Fraction) for v in a)
+    assert list(a) == list(b)
+
+
+def test_exact_solution_satisfies_the_system():
+    system = _system("exact", "VHCM", "text", 3)
+    U = solve_exact(system, use_flint=False)
+    dense = [[Fraction(0)] * system.size for _ in range(system.size)]
+    for d in range(system.lower + system.upper + 1):
+        for j in range(system.size):
+            i = j + d - system.upper
+            if 0 <= i < system.size:
+                dense[i][j] = system.ab[d, j]
+    for i in range(system.size):
+        assert sum(dense[i][j] * U[j] for j in range(system.size)) == system.rhs[i]
+
+
+@pytest.mark.parametrize("dps", [30, 60])
+def test_mpmath_matches_exact_to_its_precision(dps):
+    exact = solve_exact(_system("exact"))
+    with mpmath.workdps(dps):
+        approx = solve_mpmath(_system("mpmath"))
+        worst = max(abs(a - mpmath.mpf(e.numerator) / e.denominator) / max(1, abs(e)) for a, e in zip(approx, exact))
+        assert worst < mpmath.mpf(10) ** (6 - dps)
+
+
+def test_float_matches_exact():
+    exact = np.array([float(v) for v in solve_exact(_system("exact"))])
+    assert np.allclose(solve_float(_system("float64")), exact, rtol=1e-10, atol=1e-12)
