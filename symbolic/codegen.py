@@ -50,12 +50,34 @@ def _neg(form):
 
 @dataclass(frozen=True)
 class Slice:
-    """ab[diag, col : col + count] = V[coef]: one stencil weight along one row block."""
+    """ab[diag, col : col + count] = V[coef]: one stencil weight along one row block.
+
+    With ``clip`` (the index of a :class:`ClipOp`), the rows that op handles are left out.
+    """
 
     diag: int
     col: tuple[int, int, int, int]
     count: tuple[int, int, int, int]
     coef: int
+    clip: int | None = None
+
+
+@dataclass(frozen=True)
+class ClipOp:
+    """Rows of a block whose one-sided window would leave its copy use shifted windows.
+
+    ``side`` "first": the first c = min(max(0, reach), count) rows, row t shifted by reach − t nodes
+    into the copy; "last": the last c rows, row t shifted by −(reach − (count − 1 − t)). ``shifts``
+    maps a signed shift to the (offset, coefficient index) pairs of that stencil.
+    """
+
+    index: int
+    side: str
+    diag: int
+    col: tuple[int, int, int, int]
+    count: tuple[int, int, int, int]
+    reach: tuple[int, int, int, int]
+    shifts: tuple[tuple[int, tuple[tuple[int, int], ...]], ...]
 
 
 @dataclass(frozen=True)
@@ -85,6 +107,7 @@ class BlockSpec:
     nodes: str
     slices: tuple[Slice, ...]
     family: FamilyOp | None
+    clips: tuple[ClipOp, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -120,11 +143,12 @@ def describe(layout: Layout) -> KernelSpec:
     def coef_id(value, scale):
         return table.setdefault((sp.Rational(value), scale), len(table))
 
-    diags, blocks, rhs, row = [], [], [], (0, 0, 0, 0)
+    diags, blocks, rhs, row, nclip = [], [], [], (0, 0, 0, 0), 0
+    copies = {c.name: c for c in layout.copies}
     for block in layout.rows:
         first, last = block.first.vector(), block.last.vector()
         count = _add(last, _neg(first), (0, 0, 0, 1))
-        slices, family = [], None
+        slices, family, clips = [], None, []
         for term in block.terms:
             cstart, cfirst = starts[term.copy]
             col0 = _add(cstart, first, _neg(cfirst))
@@ -140,12 +164,29 @@ def describe(layout: Layout) -> KernelSpec:
                 family = FamilyOp(row, first, count, col0, ((-1,) * (2 * m + 1),) + ids)
                 diags.extend(diag_base[3] - o for o in range(-m, m + 1))
                 continue
+            clip = None
+            if term.clip:
+                lo, hi = term.offset_range
+                if lo < 0 < hi:
+                    raise AssertionError("only one-sided stencils are clipped")
+                width, side = hi - lo, "first" if lo < 0 else "last"
+                shifts = []
+                for shift in range(1, width + 1) if side == "first" else range(-width, 0):
+                    st = term.shifted(shift)
+                    shifts.append((shift, tuple((o, coef_id(term.factor * w, scale))
+                                                for o, w in zip(st.offsets, st.weights))))
+                    diags.extend(diag_base[3] - o for o in st.offsets)
+                clip = nclip
+                reach = (_add(copies[term.copy].first.vector(), (0, 0, 0, -lo), _neg(first)) if side == "first"
+                         else _add(last, (0, 0, 0, hi), _neg(copies[term.copy].last.vector())))
+                clips.append(ClipOp(nclip, side, diag_base[3], col0, count, reach, tuple(shifts)))
+                nclip += 1
             for o, w in zip(term.stencil.offsets, term.stencil.weights):
                 d = diag_base[3] - o
-                slices.append(Slice(d, _add(col0, (0, 0, 0, o)), count, coef_id(term.factor * w, scale)))
+                slices.append(Slice(d, _add(col0, (0, 0, 0, o)), count, coef_id(term.factor * w, scale), clip))
                 diags.append(d)
         blocks.append(BlockSpec(block.title, block.equation, block.formula,
-                                f"{block.first} .. {block.last}", tuple(slices), family))
+                                f"{block.first} .. {block.last}", tuple(slices), family, tuple(clips)))
         if block.rhs != "0":
             rhs.append(RhsOp(block.rhs, row, first, count))
         row = _add(row, count)
@@ -205,6 +246,12 @@ def render(spec: KernelSpec) -> str:
            f"EXACT = (\n    {exact},\n)",
            f"COEFF = np.array([\n    {floats},\n])",
            f"SCALE_OF = ({scale_of},)", ""]
+    for b in spec.blocks:
+        for c in b.clips:
+            table = ",\n    ".join(f"{shift}: {pairs}" for shift, pairs in c.shifts)
+            out += [f"# CLIP{c.index}[shift]: (offset, coefficient index) of the window moved by shift nodes",
+                    f"# into the copy, for rows of '{b.title}' next to an end of the bar.",
+                    f"CLIP{c.index} = {{\n    {table},\n}}", ""]
     families = [b.family for b in spec.blocks if b.family]
     if families:
         rows = ",\n    ".join(str(r) for r in families[0].table)
@@ -240,10 +287,25 @@ def render(spec: KernelSpec) -> str:
     ]
     for b in spec.blocks:
         out.append(f"    # {b.title} (eq. {b.equation}), nodes {b.nodes}: {b.formula}")
+        sides = {c.index: c.side for c in b.clips}
+        for c in b.clips:
+            out.append(f"    c{c.index} = min(max(0, {linear_code(c.reach)}), {linear_code(c.count)})")
         for s in b.slices:
             col, cnt = linear_code(s.col), linear_code(s.count)
-            out.append(f"    ab[UPPER + {s.diag}, {col}:{col} + {cnt}] = V[{s.coef}]" if s.diag >= 0 else
-                       f"    ab[UPPER - {-s.diag}, {col}:{col} + {cnt}] = V[{s.coef}]")
+            lo, hi = col, f"{col} + {cnt}"
+            if s.clip is not None:
+                lo, hi = (f"{lo} + c{s.clip}", hi) if sides[s.clip] == "first" else (lo, f"{hi} - c{s.clip}")
+            diag = f"UPPER + {s.diag}" if s.diag >= 0 else f"UPPER - {-s.diag}"
+            out.append(f"    ab[{diag}, {lo}:{hi}] = V[{s.coef}]")
+        for c in b.clips:
+            col, cnt, reach = linear_code(c.col), linear_code(c.count), linear_code(c.reach)
+            if c.side == "first":
+                out += [f"    for t in range(c{c.index}):", f"        shift = {reach} - t"]
+            else:
+                out += [f"    for t in range({cnt} - c{c.index}, {cnt}):",
+                        f"        shift = -({reach} - ({cnt} - 1 - t))"]
+            out += [f"        for o, i in CLIP{c.index}[shift]:",
+                    f"            ab[UPPER {'+' if c.diag >= 0 else '-'} {abs(c.diag)} - o, {col} + t + o] = V[i]"]
         if b.family:
             f = b.family
             m = lay.m

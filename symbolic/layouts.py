@@ -71,7 +71,10 @@ class Term:
     """factor × coefficient × stencil, applied to ``copy`` at the row's node.
 
     ``family`` (VHCM) replaces ``stencil`` by one stencil per node horizon q = 1..m, chosen at
-    node k by q(k) = min(k - n1, m, n1 + nd - k).
+    node k by q(k) = min(k - n1, m, n1 + nd - k). With ``clip``, a row whose stencil window would
+    leave the copy (an overlap reaching an end of the bar, a = δ or b = ℓ − δ) uses the same
+    number of nodes shifted into the copy: :meth:`shifted`, of the same order and degree of
+    precision.
     """
 
     copy: str
@@ -79,6 +82,12 @@ class Term:
     coefficient: str
     stencil: Stencil | None = None
     family: tuple[Stencil, ...] = ()
+    clip: bool = False
+
+    def shifted(self, shift: int) -> Stencil:
+        """The stencil on the offsets moved by ``shift`` nodes (derivative still at offset 0)."""
+        offsets = tuple(o + shift for o in self.stencil.offsets)
+        return finite_difference(self.stencil.derivative, offsets, f"{self.stencil.name}{shift:+d}")
 
     @property
     def stencils(self) -> tuple[Stencil, ...]:
@@ -152,7 +161,7 @@ class Layout:
             for t in r.terms:
                 for s in t.stencils:
                     lines.append(f"  term {t.copy} {t.factor} {t.coefficient} {s.derivative} "
-                                 f"{s.offsets} {tuple(str(w) for w in s.weights)} family={bool(t.family)}")
+                                 f"{s.offsets} {tuple(str(w) for w in s.weights)} family={bool(t.family)} clip={t.clip}")
         return "\n".join(lines)
 
 
@@ -185,7 +194,7 @@ def _stress(node_first: Node, node_last: Node, side: str, pd_coefficient: str, e
     pd_dir, fd_dir, fd_copy = ("forward", "backward", "L") if side == "a" else ("backward", "forward", "R")
     return RowBlock(f"stress matching {where}", equation, node_first, node_last,
                     (Term("P", 1, pd_coefficient, one_sided_first(pd_dir)),
-                     Term(fd_copy, -1, "E", one_sided_first(fd_dir))), "0")
+                     Term(fd_copy, -1, "E", one_sided_first(fd_dir), clip=True)), "0")
 
 
 def build_layout(method: str, bc: str, m: int, variant: str = "text") -> Layout:
@@ -266,12 +275,12 @@ class SizeRule:
 
 
 def _in_delta(k: int, m: int) -> str:
-    """k grid spacings written in δ and h, e.g. 'δ + 3h'."""
+    """k grid spacings, with the δ form beside it when k ≥ m: '3h', 'δ', '2δ', '5h = δ + h'."""
     q, r = divmod(k, m)
     if q == 0:
-        return f"{r}h"
+        return f"{k}h"
     lead = "δ" if q == 1 else f"{q}δ"
-    return lead if r == 0 else f"{lead} + {r}h"
+    return lead if r == 0 else f"{k}h = {lead} + {r if r > 1 else ''}h"
 
 
 def size_rules(layout: Layout) -> tuple[SizeRule, ...]:
@@ -286,6 +295,12 @@ def size_rules(layout: Layout) -> tuple[SizeRule, ...]:
         for term in block.terms:
             lo, hi = term.offset_range
             copy = copies[term.copy]
+            if term.clip:
+                span = hi - lo
+                cv = tuple(copy.last.vector()[i] - copy.first.vector()[i] for i in range(4))
+                rules.setdefault((cv[:3], span - cv[3]), f"{block.title} (eq. {block.equation}) needs {span + 1} "
+                                                          f"nodes in the copy {copy.name}: {copy.description}")
+                lo = hi = 0
             for node, off, edge, sign in ((block.first, lo, copy.first, 1), (block.last, hi, copy.last, -1)):
                 nv, ev = node.vector(), edge.vector()
                 coeffs = tuple(sign * (nv[i] - ev[i]) for i in range(3))

@@ -37,6 +37,16 @@ def test_paper_cubics_exact(method, variant, bc, m):
                             variant=variant, arithmetic="exact"))
 
 
+@pytest.mark.parametrize("method,variant", LAYOUTS)
+@pytest.mark.parametrize("bc", ["mixed", "dirichlet"])
+@pytest.mark.parametrize("m", [3, 4, 8])
+def test_overlaps_touching_the_ends_exact(method, variant, bc, m):
+    """a = δ and b = ℓ − δ: the one-sided FD stress windows shift into the bar, still exact."""
+    delta = Fraction(1, 4)
+    _assert_reproduced(Case(method, bc, Fraction(3), delta, 3 - delta, delta, m, CUBICS[bc],
+                            variant=variant, arithmetic="exact"))
+
+
 def test_fdm_reference_is_exact_for_cubics():
     case = Case("FDM", "mixed", Fraction(3), Fraction(1), Fraction(2), Fraction(1, 4), 3, "x**3 - x/7 + 2",
                 arithmetic="exact")
@@ -57,7 +67,7 @@ def configurations(draw):
     bc = draw(st.sampled_from(["mixed", "dirichlet"]))
     m = draw(st.integers(1, 8))
     h = Fraction(1, draw(st.integers(1, 7))) * Fraction(draw(st.integers(1, 3)), draw(st.integers(1, 3)))
-    need = m + 3
+    need = max(m, 3)
     n1 = draw(st.integers(need, need + 6))
     nd = draw(st.integers(3, 12))
     n2 = draw(st.integers(need, need + 6))

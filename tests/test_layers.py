@@ -37,28 +37,56 @@ def test_float_path_does_not_import_sympy():
 
 
 def _coefficients() -> set[Fraction]:
+    """Distinctive coefficient values of the committed generated modules.
+
+    Integers and the simple binary fractions ±1/2, ±1/4, ±1/8 are left out: such literals are
+    common in numerical code for other reasons (ratios, tolerances); 11/6, 1/3, 5/4, ... are not.
+    """
     values = set()
     for path in (ROOT / "numeric" / "_generated").glob("*.py"):
         tree = ast.parse(path.read_text())
         for node in tree.body:
             if isinstance(node, ast.Assign) and getattr(node.targets[0], "id", "") == "EXACT":
                 values |= {Fraction(p, q) for p, q in ast.literal_eval(node.value)}
-    return {v for v in values if v not in (0, 1, -1, 2, -2)}
+    return {v for v in values if v.denominator != 1 and not (abs(v.numerator) == 1 and v.denominator in (2, 4, 8))}
+
+
+def _stencil_rows() -> list[tuple[Fraction, ...]]:
+    from symbolic.stencils import central_second, one_sided_first, pd_trapezoid
+    stencils = [central_second(), one_sided_first("forward"), one_sided_first("backward")]
+    stencils += [pd_trapezoid(q) for q in range(2, 9)]
+    return [tuple(Fraction(int(w.p), int(w.q)) for w in s.weights) for s in stencils]
+
+
+def _proportional(values, row) -> bool:
+    if len(values) != len(row) or values[0] == 0:
+        return False
+    ratio = values[0] / row[0] if row[0] else None
+    return ratio is not None and all(v == ratio * w for v, w in zip(values, row))
 
 
 def test_no_stencil_coefficient_literal_in_numeric():
+    """No float literal equal to a coefficient, no p/q literal, no literal weight sequence."""
     coefficients = _coefficients()
+    rows = _stencil_rows()
     assert Fraction(11, 6) in coefficients and Fraction(-3, 2) in coefficients
     offenders = []
     for path in (ROOT / "numeric").glob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
-                    and not isinstance(node.value, bool):
+            where = f"{path.name}:{getattr(node, 'lineno', '?')}"
+            if isinstance(node, ast.Constant) and isinstance(node.value, float):
                 if Fraction(node.value) in coefficients or -Fraction(node.value) in coefficients:
-                    offenders.append(f"{path.name}:{node.lineno}: {node.value}")
+                    offenders.append(f"{where}: {node.value}")
             if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Div) \
                     and all(isinstance(s, ast.Constant) and isinstance(s.value, int) for s in (node.left, node.right)):
-                offenders.append(f"{path.name}:{node.lineno}: {node.left.value}/{node.right.value}")
+                offenders.append(f"{where}: {node.left.value}/{node.right.value}")
+            if isinstance(node, (ast.Tuple, ast.List)) and len(node.elts) >= 3:
+                try:
+                    values = [Fraction(ast.literal_eval(e)) for e in node.elts]
+                except (ValueError, TypeError, SyntaxError):
+                    continue
+                if any(_proportional(values, r) or _proportional(values[::-1], r) for r in rows):
+                    offenders.append(f"{where}: {values}")
     assert offenders == []
 
 

@@ -39,10 +39,15 @@ def test_smallest_accepted_systems_are_nonsingular(method, variant, bc, m):
 
 
 def test_size_rule_messages_name_the_rule():
-    layout = build_layout("MSCM", "mixed", 4, "text")
     with pytest.raises(InputError) as exc:
-        check_sizes(layout, 6, 10, 10)
-    assert exc.value.argument == "--a" and "a ≥ δ + 3h" in exc.value.rule
+        check_sizes(build_layout("MSCM", "mixed", 4, "text"), 3, 10, 10)
+    assert exc.value.argument == "--a" and "a ≥ δ" in exc.value.rule
+    with pytest.raises(InputError) as exc:
+        check_sizes(build_layout("MSCM", "mixed", 2, "published"), 2, 10, 10)
+    assert exc.value.argument == "--a" and "a ≥ 3h = δ + h" in exc.value.rule
+    with pytest.raises(InputError) as exc:
+        check_sizes(build_layout("MDCM", "mixed", 2), 8, 10, 2)
+    assert exc.value.argument == "--b" and "ℓ − b ≥" in exc.value.rule
     with pytest.raises(InputError) as exc:
         check_sizes(build_layout("VHCM", "mixed", 4), 8, 2, 8)
     assert "b − a ≥ 3h" in exc.value.rule
