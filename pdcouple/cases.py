@@ -5,9 +5,20 @@ and of the method's layout; :func:`kernel` finds the generated module (shipped, 
 the cache); :func:`solve_reference` solves the FDM reference (shared by all methods on one grid);
 :func:`run_case` solves the coupled system, computes Δ (eq. 65), Δ_max (eq. 66) and the error
 against the manufactured solution, and times each stage.
+
+In float64 Δ is computed by default by the cancellation-safe path of :mod:`numeric.delta`
+(``Case.delta_method = "stable"``): the FDM reference is refined to double-double accuracy and the
+coupled solution is solved for its correction D = U − P u_FDM, so Δ keeps its relative accuracy
+even when it is 1e-7 of u (docs/stability.md). ``delta_method = "naive"`` keeps the plain float
+solve and subtraction for comparison. Exact and mpmath arithmetic subtract directly.
+
+Size guard: :func:`max_unknowns` (env ``PDCOUPLE_MAX_UNKNOWNS``, default :data:`MAX_UNKNOWNS`;
+``PDCOUPLE_MAX_EXACT_UNKNOWNS`` for exact/mpmath, default :data:`MAX_EXACT_UNKNOWNS`) and
+:func:`check_unknowns` refuse a system before anything is allocated.
 """
 from __future__ import annotations
 
+import os
 import time
 from contextlib import nullcontext
 from dataclasses import dataclass, field, replace
@@ -17,13 +28,47 @@ from functools import lru_cache
 import numpy as np
 
 from numeric import assemble, load_kernel, shipped_kernel, solve
-from numeric.delta import delta as delta_of, max_abs, signed_max
+from numeric import delta as stable
+from numeric.delta import DELTA_METHODS, delta as delta_of, max_abs, signed_max
 from symbolic.errors import InputError
-from symbolic.layouts import BCS, METHODS, VARIANTS, build_layout, check_sizes
+from symbolic.layouts import BCS, METHODS, VARIANTS, build_layout, check_sizes, dof_count
 from symbolic.numbers import fraction_str
 
 ARITHMETICS = ("float64", "exact", "mpmath")
 MAX_UNKNOWNS = 20_000_000
+MAX_EXACT_UNKNOWNS = 200_000
+LIMIT_VARIABLES = {"float64": "PDCOUPLE_MAX_UNKNOWNS", "exact": "PDCOUPLE_MAX_EXACT_UNKNOWNS",
+                   "mpmath": "PDCOUPLE_MAX_EXACT_UNKNOWNS"}
+
+
+def max_unknowns(arithmetic: str = "float64", environ=None) -> int:
+    """The largest system :func:`check_unknowns` accepts, read from the environment each call.
+
+    float64 uses ``PDCOUPLE_MAX_UNKNOWNS`` (default :data:`MAX_UNKNOWNS`); exact and mpmath use
+    ``PDCOUPLE_MAX_EXACT_UNKNOWNS`` (default :data:`MAX_EXACT_UNKNOWNS`, the rational elimination
+    grows faster than linearly with N).
+    """
+    environ = os.environ if environ is None else environ
+    variable = LIMIT_VARIABLES.get(arithmetic, "PDCOUPLE_MAX_UNKNOWNS")
+    default = MAX_UNKNOWNS if variable == "PDCOUPLE_MAX_UNKNOWNS" else MAX_EXACT_UNKNOWNS
+    text = environ.get(variable)
+    if text is None or not text.strip():
+        return default
+    text = text.strip().replace("_", "")
+    if not text.isdigit() or int(text) < 1:
+        raise InputError(variable, f"must be a positive integer number of unknowns, got {environ.get(variable)!r}")
+    return int(text)
+
+
+def check_unknowns(unknowns: int, arithmetic: str = "float64", limit: int | None = None,
+                   argument: str = "--delta", what: str = "") -> None:
+    """Raise InputError when a system of ``unknowns`` unknowns exceeds the limit (see :func:`max_unknowns`)."""
+    limit = max_unknowns(arithmetic) if limit is None else limit
+    if unknowns > limit:
+        variable = LIMIT_VARIABLES.get(arithmetic, "PDCOUPLE_MAX_UNKNOWNS")
+        raise InputError(argument, f"{what + ' ' if what else ''}the system would have {unknowns} unknowns, more than "
+                                   f"the limit of {limit} for {arithmetic} arithmetic (raise it with {variable}=N, "
+                                   f"or use a larger δ or smaller m)")
 
 
 @dataclass(frozen=True)
@@ -41,6 +86,7 @@ class Case:
     arithmetic: str = "float64"
     dps: int = 50
     kappa_factor: Fraction = Fraction(1)
+    delta_method: str = "stable"
 
     @property
     def h(self) -> Fraction:
@@ -77,6 +123,8 @@ def grid_sizes(case: Case) -> tuple[int, int, int]:
         raise InputError("--bc", f"unknown boundary condition {case.bc!r}; choose from {', '.join(BCS)}")
     if case.variant not in VARIANTS:
         raise InputError("--variant", f"unknown variant {case.variant!r}; choose from {', '.join(VARIANTS)}")
+    if case.delta_method not in DELTA_METHODS:
+        raise InputError("--delta-method", f"unknown value {case.delta_method!r}; choose from {', '.join(DELTA_METHODS)}")
     if case.m < 1:
         raise InputError("--m", f"m = δ/h must be an integer ≥ 1, got {case.m}")
     for value, argument in ((case.length, "--length"), (case.delta, "--delta"), (case.E, "--E")):
@@ -90,8 +138,7 @@ def grid_sizes(case: Case) -> tuple[int, int, int]:
     n = _on_grid(case.length, h, "--delta", "ℓ")
     n1 = _on_grid(case.a, h, "--a", "a")
     nb = _on_grid(case.b, h, "--b", "b")
-    if n + 1 > MAX_UNKNOWNS:
-        raise InputError("--delta", f"the grid has {n + 1} nodes; the limit is {MAX_UNKNOWNS} (h = {fraction_str(h)})")
+    check_unknowns(n + 1, case.arithmetic, what=f"h = {fraction_str(h)}:")
     if case.method != "FDM":
         if case.a < case.delta:
             raise InputError("--a", f"the overlap [a − δ, a] must lie in the bar: a = {fraction_str(case.a)} must be "
@@ -102,7 +149,9 @@ def grid_sizes(case: Case) -> tuple[int, int, int]:
     sizes = (n1, nb - n1, n - nb)
     if n < 3 and case.bc == "mixed":
         raise InputError("--delta", "the Neumann row needs at least 4 grid nodes (ℓ ≥ 3h)")
-    check_sizes(build_layout(case.method, case.bc, case.m, case.variant), *sizes)
+    layout = build_layout(case.method, case.bc, case.m, case.variant)
+    check_sizes(layout, *sizes)
+    check_unknowns(dof_count(layout, *sizes), case.arithmetic, what=f"{case.method} with h = {fraction_str(h)}:")
     return sizes
 
 
@@ -118,9 +167,43 @@ def kernel(method: str, bc: str, m: int, variant: str = "text"):
 
 @lru_cache(maxsize=64)
 def manufactured_solution(solution: str, E: Fraction):
-    """The parsed manufactured solution with f_b and g (symbolic.manufactured), cached."""
+    """The parsed manufactured solution with f_b and g (symbolic.manufactured), cached.
+
+    Failures inside sympy on extreme literals (e.g. ``1e99999``: Python's limit on integer string
+    conversion) and complex-valued solutions (``sqrt(-1)*x``) become one InputError.
+    """
     from symbolic.manufactured import manufactured
-    return manufactured(solution, E)
+    try:
+        man = manufactured(solution, E)
+        complex_valued = man.u.has(_imaginary_unit())
+    except InputError:
+        raise
+    except (ValueError, OverflowError, RecursionError, MemoryError) as exc:
+        raise InputError("--solution", f"cannot be handled: {type(exc).__name__}: {str(exc)[:120]}") from None
+    if complex_valued:
+        raise InputError("--solution", f"{solution!r} is complex-valued; the displacement must be real")
+    return man
+
+
+def _imaginary_unit():
+    import sympy
+    return sympy.I
+
+
+def _finite_loads(case: Case, data: "Loads") -> "Loads":
+    """Refuse data that are not finite real numbers at the nodes (e.g. 1/x at 0, exp(1000 x))."""
+    if case.arithmetic == "float64":
+        values = np.concatenate((data.fb, data.u, [data.g, data.u0, data.ul]))
+        bad = ~np.isfinite(values)
+        if bad.any():
+            raise InputError("--solution", f"{case.solution!r} gives non-finite values in float64 at "
+                                           f"{int(bad.sum())} of the nodes or boundary data (try mpmath:50 or another solution)")
+        return data
+    import mpmath
+    for value in (*data.fb, *data.u, data.g, data.u0, data.ul):
+        if case.arithmetic == "mpmath" and not (isinstance(value, mpmath.mpf) and mpmath.isfinite(value)):
+            raise InputError("--solution", f"{case.solution!r} is not a finite real number at every node ({value})")
+    return data
 
 
 def _precision(case: Case):
@@ -143,6 +226,19 @@ class Loads:
 
 
 def loads(case: Case, n: int) -> Loads:
+    """f_b, g, u(0), u(ℓ) and u at the nodes, checked finite (:func:`_finite_loads`)."""
+    try:
+        with np.errstate(all="ignore"):
+            return _finite_loads(case, _loads(case, n))
+    except (ZeroDivisionError, OverflowError, ValueError, TypeError) as exc:
+        if isinstance(exc, InputError):
+            raise
+        detail = f": {str(exc)[:120]}" if str(exc) else ""
+        raise InputError("--solution", f"{case.solution!r} cannot be evaluated at the nodes "
+                                       f"({type(exc).__name__}{detail})") from None
+
+
+def _loads(case: Case, n: int) -> Loads:
     man = manufactured_solution(case.solution, case.E)
     nodes = [k * case.h for k in range(n + 1)] if case.arithmetic != "float64" else None
     if case.arithmetic == "float64":
@@ -178,12 +274,28 @@ def _solve_method(case: Case, method: str, sizes, data: Loads, timings: dict, pr
 
 @dataclass
 class Reference:
-    """The FDM solution on one grid (shared by all methods with the same grid, BC and data)."""
+    """The FDM solution on one grid (shared by all methods with the same grid, BC and data).
+
+    In float64 ``u`` is the refined solution (double-double ``u + u_lo`` solves the FDM system with
+    its exact coefficients to ~1e-30 relative, :func:`numeric.delta.refine`); ``u_naive`` is the
+    plain float64 solve, kept for the naive Δ. In exact/mpmath arithmetic ``u_lo``/``u_naive`` are None.
+    """
 
     sizes: tuple[int, int, int]
     loads: Loads
     u: np.ndarray
     timings: dict
+    u_lo: np.ndarray | None = None
+    u_naive: np.ndarray | None = None
+    refinement: dict | None = None
+
+    @property
+    def u_dd(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.u, self.u_lo if self.u_lo is not None else np.zeros(len(self.u))
+
+
+def _load_vector_dd(mod, sizes, data: Loads):
+    return stable.dd_rhs(mod, *sizes, data.fb, data.g, data.u0, data.ul)
 
 
 def solve_reference(case: Case) -> Reference:
@@ -193,8 +305,16 @@ def solve_reference(case: Case) -> Reference:
         t0 = time.perf_counter()
         data = loads(case, sum(sizes))
         timings["loads"] = time.perf_counter() - t0
-        _, u = _solve_method(case, "FDM", sizes, data, timings)
-    return Reference(sizes, data, u, timings)
+        system, u = _solve_method(case, "FDM", sizes, data, timings)
+    if case.arithmetic != "float64":
+        return Reference(sizes, data, u, timings)
+    t0 = time.perf_counter()
+    ref = stable.refined_solve(system.kernel, *sizes, case.h, case.E, case.E, system.ab,
+                               _load_vector_dd(system.kernel, sizes, data))
+    hi, lo = system.to_grid(ref.hi), system.to_grid(ref.lo)
+    hi, lo = stable.two_sum(hi, lo)
+    timings["refine"] = time.perf_counter() - t0
+    return Reference(sizes, data, hi, timings, lo, u, ref.info())
 
 
 @dataclass
@@ -210,26 +330,52 @@ class CaseResult:
     index_at_max: int
     max_error: object
     timings: dict = field(default_factory=dict)
+    refinement: dict | None = None
 
     @property
     def x_at_delta_max(self) -> Fraction:
         return self.index_at_max * self.case.h
 
 
+def _stable_delta(case: Case, sizes, system, reference: Reference, timings: dict):
+    """Δ by the correction D = U − P u_FDM (numeric.delta.stable_delta), and u_CM = u_FDM + Δ."""
+    t0 = time.perf_counter()
+    if reference.u_lo is None:
+        raise ValueError("the reference was not refined: solve it with solve_reference in float64")
+    b = _load_vector_dd(system.kernel, sizes, reference.loads)
+    d, ref = stable.stable_delta(system.kernel, sizes, case.h, case.E, case.E * case.kappa_factor, system.ab, b,
+                                 reference.u_dd)
+    timings["refine"] = time.perf_counter() - t0
+    info = ref.info()
+    info["reference"] = reference.refinement
+    return d, reference.u + (reference.u_lo + d), info
+
+
 def run_case(case: Case, reference: Reference | None = None) -> CaseResult:
-    """Solve one case; ``reference`` (from :func:`solve_reference`) is reused when given."""
+    """Solve one case; ``reference`` (from :func:`solve_reference`) is reused when given.
+
+    float64 with ``delta_method = "stable"`` (the default) computes Δ cancellation-safe; the
+    result's ``refinement`` records the iterations and ``converged`` of both refinements.
+    """
     start = time.perf_counter()
     sizes = grid_sizes(case)
     timings: dict = {}
     if reference is None:
         reference = solve_reference(case)
         timings.update({f"reference_{k}": v for k, v in reference.timings.items()})
+    info = None
     with _precision(case):
         system, u_cm = _solve_method(case, case.method, sizes, reference.loads, timings)
         t0 = time.perf_counter()
-        d = delta_of(u_cm, reference.u)
+        if case.arithmetic != "float64":
+            d = delta_of(u_cm, reference.u)
+        elif case.delta_method == "naive":
+            d = delta_of(u_cm, reference.u_naive if reference.u_naive is not None else reference.u)
+        else:
+            d, u_cm, info = _stable_delta(case, sizes, system, reference, timings)
         dmax, imax = signed_max(d)
         err = max_abs(u_cm - reference.loads.u)
         timings["delta"] = time.perf_counter() - t0
     timings["total"] = time.perf_counter() - start
-    return CaseResult(case, sizes, system.size, reference.loads.x, u_cm, reference.u, d, dmax, imax, err, timings)
+    return CaseResult(case, sizes, system.size, reference.loads.x, u_cm, reference.u, d, dmax, imax, err, timings,
+                      info)

@@ -1,4 +1,4 @@
-"""The ``pdcouple`` command line: solve, codegen, vmax, taylor.
+"""The ``pdcouple`` command line: solve, run, codegen, vmax, taylor.
 
 Bad input ends with one line ``pdcouple: error: ARGUMENT: RULE`` on stderr and exit status 2.
 Main entry point: :func:`main`.
@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 from symbolic.errors import InputError
@@ -36,12 +37,11 @@ def _parser() -> argparse.ArgumentParser:
     codegen.add_argument("--m", default="2")
     codegen.add_argument("--variant", default="text")
 
-    try:  # TEMPORARY
-        from .vmax import add_taylor_arguments, add_vmax_arguments
-        add_vmax_arguments(sub.add_parser("vmax", help="closed-form modeling error v(x), v_max, x_max (section 3.2)"))
-        add_taylor_arguments(sub.add_parser("taylor", help="Taylor expansion of an operator or stencil"))
-    except ImportError:
-        pass
+    from .scene_cli import add_run_arguments
+    from .vmax import add_taylor_arguments, add_vmax_arguments
+    add_run_arguments(sub.add_parser("run", help="run a scene file: only the outputs it asks for"))
+    add_vmax_arguments(sub.add_parser("vmax", help="closed-form modeling error v(x), v_max, x_max (section 3.2)"))
+    add_taylor_arguments(sub.add_parser("taylor", help="Taylor expansion of an operator or stencil"))
     return parser
 
 
@@ -74,6 +74,9 @@ def main(argv: list[str] | None = None) -> int:
             return run_solve(args)
         if args.command == "codegen":
             return _codegen(args)
+        if args.command == "run":
+            from .scene_cli import run_scene_command
+            return run_scene_command(args)
         if args.command == "vmax":
             from .vmax import run_vmax
             result = run_vmax(vars(args))
@@ -89,6 +92,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("pdcouple: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
     return 0
 
 

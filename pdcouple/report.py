@@ -41,10 +41,7 @@ def modeling_error_fields(case: Case, delta_max: float) -> dict:
     """v_max of the matching horizon profile and E_r = |Δ_max − v_max| / |v_max| (eq. 67)."""
     if case.method == "FDM":
         return {"v_max": None, "relative_error": None}
-    try:  # TEMPORARY
-        from symbolic.modeling_error import modeling_error
-    except ImportError:
-        return {}
+    from symbolic.modeling_error import modeling_error
     err = modeling_error(case.length, case.a, case.b, case.delta, case.solution, case.bc,
                          horizon="variable" if case.method == "VHCM" else "constant", E=case.E)
     v = float(err.v_max)

@@ -104,6 +104,7 @@ def pd_coefficient(k: int) -> sp.Rational:
     return sp.Rational(2, k * sp.factorial(2 * k))
 
 
+@lru_cache(maxsize=None)
 def pd_continuous(order: int, kappa: sp.Expr | None = None) -> Expansion:
     """Eq. (5)'s integral with the Taylor series (6) integrated term by term, up to δ**order."""
     kappa = 2 * E / delta ** 2 if kappa is None else kappa
@@ -130,6 +131,7 @@ STRESS_READINGS = {
 }
 
 
+@lru_cache(maxsize=None)
 def stress(reading: str, order: int, corrected: bool = False) -> Expansion:
     """σ±(u)(x) of eq. (10) expanded to δ**order; ``corrected`` subtracts κδ⁴/48 u''' (eq. 11).
 
@@ -243,4 +245,6 @@ def expansion_of(name: str, order: int, m: int | None = None, horizon_nodes: int
 
 def render(name: str, order: int, **options) -> str:
     """Text for ``pdcouple taylor``: the operator's description and its expansion."""
+    if name == "pd":
+        name = "pd-stencil" if options.get("m") is not None else "pd-continuous"
     return f"{name}: {OPERATORS.get(name, name)}\n{expansion_of(name, order, **options)}"

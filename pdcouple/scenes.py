@@ -1,0 +1,366 @@
+"""Scene files: one TOML file describes a problem and the outputs wanted (docs/scenes.md).
+
+:func:`load_scene` reads a file with :mod:`tomllib`, checks every key against the schema below and
+returns a frozen :class:`Scene` with exact inputs (``fractions.Fraction``). Numbers are written as
+strings ("1/8", "3", "0.125" – decimals are read exactly) or TOML integers; TOML floats are
+rejected, because a binary float such as 0.1 is not the number the user typed. Every problem is
+reported as one :class:`~symbolic.errors.InputError` whose text reads
+``FILE: [section] key = value RULE``. Geometry is checked with :func:`pdcouple.cases.grid_sizes`
+for every (method, δ, m) the scene asks for (section 5.1, eq. 30), so a scene that loads can run.
+"""
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from fractions import Fraction
+from pathlib import Path
+
+from symbolic.errors import InputError
+from symbolic.numbers import fraction_str, parse_rational
+
+from .cases import Case, grid_sizes, manufactured_solution, parse_arithmetic
+
+BC_NAMES = {"neumann": "mixed", "dirichlet": "dirichlet"}
+COUPLING_METHODS = ("MDCM", "MSCM", "VHCM")
+TABLE_OUTPUTS = ("solution", "delta", "delta_max", "v_max", "relative_error", "condition_number",
+                 "delta_convergence", "m_convergence", "kappa_study", "generated_code")
+FIGURES = ("fig3", "fig10", "fig11", "fig12", "fig13", "fig14", "fig15")
+OUTPUTS = TABLE_OUTPUTS + FIGURES
+
+# section → key → (kind, required); kinds are checked by _value below.
+SCHEMA = {
+    "": {"title": ("str", False)},
+    "bar": {"length": ("rational", True), "E": ("rational", False)},
+    "load": {"solution": ("str_or_bc_table", False), "body_force": ("str", False), "traction": ("rational", False),
+             "left_value": ("rational", False), "right_value": ("rational", False)},
+    "boundary": {"right": ("bc_list", True)},
+    "nonlocal": {"a": ("rational", True), "b": ("rational", True), "delta": ("rational_list", True),
+                 "m": ("int_list", True)},
+    "methods": {"use": ("method_list", False), "mscm_variant": ("variant_rule", False),
+                "arithmetic": ("str", False)},
+    "output": {"want": ("output_list", True)},
+    "study": {"fixed_m": ("int", False), "fixed_delta": ("rational", False)},
+    "kappa": {"c": ("rational_list", False), "c_min": ("rational", False), "c_max": ("rational", False),
+              "count": ("int", False), "use": ("method_list", False)},
+    "conditioning": {"dense_max": ("int", False), "m": ("int_list", False)},
+}
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One boundary-value problem of the scene: BC ('mixed' or 'dirichlet') and solution u(x)."""
+
+    bc: str
+    solution: str
+
+    @property
+    def right(self) -> str:
+        return "neumann" if self.bc == "mixed" else "dirichlet"
+
+
+@dataclass(frozen=True)
+class Scene:
+    path: str
+    title: str
+    length: Fraction
+    E: Fraction
+    a: Fraction
+    b: Fraction
+    problems: tuple[Problem, ...]
+    deltas: tuple[Fraction, ...]
+    ms: tuple[int, ...]
+    methods: tuple[str, ...]
+    variants: tuple[tuple[str, str], ...]
+    arithmetic: str
+    dps: int
+    outputs: tuple[str, ...]
+    fixed_m: int
+    fixed_delta: Fraction
+    kappa_c: tuple[Fraction, ...]
+    kappa_methods: tuple[str, ...]
+    dense_max: int
+    conditioning_ms: tuple[int, ...]
+    raw: dict = field(default_factory=dict, compare=False, hash=False, repr=False)
+
+    def variant(self, method: str, m: int) -> str:
+        """The MSCM discretization for this m (``mscm_variant``); 'text' for other methods."""
+        if method != "MSCM":
+            return "text"
+        rule = dict(self.variants)
+        return rule.get(str(m), rule.get("default", "text"))
+
+    def case(self, method: str, problem: Problem, delta: Fraction, m: int, kappa_factor=Fraction(1),
+             arithmetic: str | None = None) -> Case:
+        return Case(method, problem.bc, self.length, self.a, self.b, delta, m, problem.solution, self.E,
+                    self.variant(method, m), arithmetic or self.arithmetic, self.dps or 50, kappa_factor)
+
+
+def _show(value) -> str:
+    if isinstance(value, list):
+        return "[" + ", ".join(_show(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {_show(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, bool):
+        return str(value).lower()
+    return str(value)
+
+
+class _Checker:
+    """Turns rule violations into InputError('FILE', '[section] key = value RULE')."""
+
+    def __init__(self, path: str):
+        self.name = Path(path).name
+
+    def fail(self, section: str, key: str, value, rule: str):
+        where = f"[{section}] " if section else ""
+        shown = f" = {_show(value)}" if value is not None else ""
+        raise InputError(self.name, f"{where}{key}{shown} {rule}")
+
+    def rational(self, section, key, value) -> Fraction:
+        if isinstance(value, float):
+            self.fail(section, key, value, "must be an exact rational written as a string, e.g. \"1/8\" "
+                                           "(TOML floats are rejected: they are binary approximations)")
+        if not isinstance(value, (str, int)) or isinstance(value, bool):
+            self.fail(section, key, value, "must be a rational number such as \"1/8\" or an integer")
+        try:
+            return parse_rational(value, key)
+        except InputError as exc:
+            self.fail(section, key, value, exc.rule)
+
+    def integer(self, section, key, value) -> int:
+        if not isinstance(value, int) or isinstance(value, bool):
+            self.fail(section, key, value, "must be a TOML integer such as 2")
+        if not 1 <= value <= 4096:
+            self.fail(section, key, value, "must be an integer in [1, 4096]")
+        return value
+
+    def listed(self, section, key, value, item):
+        items = value if isinstance(value, list) else [value]
+        if not items:
+            self.fail(section, key, value, "needs at least one value")
+        return [item(section, key, v) for v in items]
+
+    def choice(self, section, key, value, allowed) -> str:
+        if not isinstance(value, str) or value not in allowed:
+            self.fail(section, key, value, f"must be one of {', '.join(allowed)}")
+        return value
+
+
+def _read(path: str) -> dict:
+    name = Path(path).name
+    try:
+        text = Path(path).read_bytes().decode("utf-8")
+    except OSError as exc:
+        raise InputError(name, f"cannot read the scene file: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise InputError(name, "the scene file must be UTF-8 text") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(name, f"is not valid TOML: {exc}") from None
+
+
+def _check_keys(check: _Checker, data: dict) -> None:
+    for top, value in data.items():
+        if isinstance(value, dict):
+            if top not in SCHEMA or not top:
+                check.fail("", f"[{top}]", None, f"is not a known section; sections are "
+                                                 f"{', '.join('[' + s + ']' for s in SCHEMA if s)}")
+            section, items = top, value.items()
+        else:
+            section, items = "", [(top, value)]
+        for key, _ in items:
+            if key not in SCHEMA[section]:
+                known = ", ".join(SCHEMA[section])
+                check.fail(section, key, None, f"is not a known key of [{section}]; known keys: {known}"
+                           if section else f"is not a known top-level key (a table header is missing?)")
+    for section, keys in SCHEMA.items():
+        for key, (_, required) in keys.items():
+            if required and key not in data.get(section, {}):
+                check.fail(section, key, None, f"is required in [{section}]")
+
+
+def _solutions(check: _Checker, load: dict, problems_bc: list[str], E: Fraction, length: Fraction) -> list[Problem]:
+    has_solution, has_force = "solution" in load, "body_force" in load
+    if has_solution == has_force:
+        check.fail("load", "solution", load.get("solution"), "or body_force: give exactly one of them")
+    if has_solution:
+        for key in ("traction", "left_value", "right_value"):
+            if key in load:
+                check.fail("load", key, load[key], "is taken from the manufactured solution; remove it or "
+                                                    "use body_force instead of solution")
+        value = load["solution"]
+        if isinstance(value, dict):
+            for key in value:
+                if key not in BC_NAMES:
+                    check.fail("load", f"solution.{key}", value[key], "must be keyed by neumann or dirichlet")
+            texts = {}
+            for bc in problems_bc:
+                right = "neumann" if bc == "mixed" else "dirichlet"
+                if right not in value:
+                    check.fail("load", "solution", value, f"needs an entry for {right}")
+                texts[bc] = value[right]
+        else:
+            texts = {bc: value for bc in problems_bc}
+        for bc, text in texts.items():
+            if not isinstance(text, str):
+                check.fail("load", "solution", text, "must be a string such as \"x**4\"")
+    else:
+        force = load["body_force"]
+        if not isinstance(force, str):
+            check.fail("load", "body_force", force, "must be a string such as \"-12*x**2\"")
+        if "traction" in load and "mixed" not in problems_bc:
+            check.fail("load", "traction", load["traction"], "applies to a Neumann right end only")
+        if "right_value" in load and "dirichlet" not in problems_bc:
+            check.fail("load", "right_value", load["right_value"], "applies to a Dirichlet right end only")
+        texts = {bc: _integrate(check, force, bc, load, E, length) for bc in problems_bc}
+    out = []
+    for bc, text in texts.items():
+        try:
+            manufactured_solution(text, E)
+        except InputError as exc:
+            check.fail("load", "solution" if has_solution else "body_force", text, exc.rule)
+        out.append(Problem(bc, text))
+    return out
+
+
+def _integrate(check: _Checker, force: str, bc: str, load: dict, E: Fraction, length: Fraction) -> str:
+    """u with -E u'' = f_b (eq. 1), u(0) = left_value and E u'(ℓ) = traction (eq. 3) or u(ℓ) = right_value."""
+    import sympy as sp
+    from symbolic.expressions import parse_expression, x
+    try:
+        f = parse_expression(force, "body_force")
+    except InputError as exc:
+        check.fail("load", "body_force", force, exc.rule)
+    rat = lambda key: sp.Rational(str(check.rational("load", key, load.get(key, 0))))
+    s = sp.Symbol("s", real=True)
+    Ei, L, u0 = sp.Rational(str(E)), sp.Rational(str(length)), rat("left_value")
+    inner = sp.integrate(f.subs(x, s), (s, 0, x))
+    twice = sp.integrate(inner.subs(x, s), (s, 0, x))
+    if bc == "mixed":
+        if "traction" not in load:
+            check.fail("load", "traction", None, "is required with body_force and a Neumann right end")
+        slope = rat("traction") / Ei + inner.subs(x, L) / Ei
+    else:
+        slope = (rat("right_value") - u0 + twice.subs(x, L) / Ei) / L
+    return sp.sstr(sp.expand(u0 + slope * x - twice / Ei))
+
+
+def _variant_rule(check: _Checker, value) -> tuple[tuple[str, str], ...]:
+    allowed = ("text", "published")
+    if isinstance(value, str):
+        return (("default", check.choice("methods", "mscm_variant", value, allowed)),)
+    if not isinstance(value, dict):
+        check.fail("methods", "mscm_variant", value, "must be \"text\", \"published\" or a table such as "
+                                                     "{ \"2\" = \"text\", default = \"published\" }")
+    rule = []
+    for key, item in value.items():
+        if key != "default" and not key.isdigit():
+            check.fail("methods", f"mscm_variant.{key}", item, "keys must be values of m such as \"4\" or default")
+        rule.append((key, check.choice("methods", f"mscm_variant.{key}", item, allowed)))
+    return tuple(rule)
+
+
+def _kappa_values(check: _Checker, kappa: dict) -> tuple[Fraction, ...]:
+    if "c" in kappa:
+        for key in ("c_min", "c_max", "count"):
+            if key in kappa:
+                check.fail("kappa", key, kappa[key], "cannot be combined with c (give a list or a range)")
+        return tuple(check.listed("kappa", "c", kappa["c"], check.rational))
+    lo = check.rational("kappa", "c_min", kappa.get("c_min", "-2"))
+    hi = check.rational("kappa", "c_max", kappa.get("c_max", "2"))
+    count = check.integer("kappa", "count", kappa.get("count", 41))
+    if hi <= lo or count < 2:
+        check.fail("kappa", "c_max", kappa.get("c_max", "2"), f"must exceed c_min = {fraction_str(lo)} with count ≥ 2")
+    return tuple(lo + (hi - lo) * i / (count - 1) for i in range(count))
+
+
+def _check_geometry(check: _Checker, scene: Scene) -> None:
+    """Rules of section 5.1 for every (method, δ, m) used; grid_sizes errors are rewrapped."""
+    keys = {"--a": ("nonlocal", "a"), "--b": ("nonlocal", "b"), "--length": ("bar", "length"),
+            "--delta": ("nonlocal", "delta"), "--m": ("nonlocal", "m"), "--E": ("bar", "E")}
+    methods = set(scene.methods) | set(scene.kappa_methods if "kappa_study" in scene.outputs or "fig14" in
+                                       scene.outputs else ())
+    for delta in scene.deltas:
+        if scene.a < delta:
+            check.fail("nonlocal", "a", fraction_str(scene.a), f"must be ≥ δ = {fraction_str(delta)} for "
+                       f"{'/'.join(sorted(methods & {'MDCM', 'MSCM', 'VHCM'})) or 'the coupling methods'}")
+        if scene.b > scene.length - delta:
+            check.fail("nonlocal", "b", fraction_str(scene.b), f"must be ≤ ℓ − δ = {fraction_str(scene.length - delta)}"
+                       " so that the overlap [b, b + δ] lies in the bar")
+        for m in sorted(set(scene.ms) | set(scene.conditioning_ms)):
+            for method in sorted(methods | {"FDM"}):
+                for problem in scene.problems:
+                    try:
+                        grid_sizes(scene.case(method, problem, delta, m))
+                    except InputError as exc:
+                        section, key = keys.get(exc.argument, ("nonlocal", "delta"))
+                        check.fail(section, key, _show(scene.raw.get(section, {}).get(key)),
+                                   f"(with δ = {fraction_str(delta)}, m = {m}, {method}, {problem.right}): {exc.rule}")
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read and validate a scene file; raise InputError naming the file, the key and the rule."""
+    path = str(path)
+    check = _Checker(path)
+    data = _read(path)
+    _check_keys(check, data)
+    bar, load, nonlocal_, methods = data["bar"], data.get("load", {}), data["nonlocal"], data.get("methods", {})
+    title = data.get("title", Path(path).stem)
+    if not isinstance(title, str):
+        check.fail("", "title", title, "must be a string")
+    length = check.rational("bar", "length", bar["length"])
+    E = check.rational("bar", "E", bar.get("E", "1"))
+    for key, value in (("length", length), ("E", E)):
+        if value <= 0:
+            check.fail("bar", key, bar.get(key), "must be positive")
+    a, b = check.rational("nonlocal", "a", nonlocal_["a"]), check.rational("nonlocal", "b", nonlocal_["b"])
+    if not 0 < a < b < length:
+        check.fail("nonlocal", "a" if not 0 < a < length else "b", nonlocal_["a" if not 0 < a < length else "b"],
+                   f"must satisfy 0 < a < b < ℓ = {fraction_str(length)}")
+    deltas = check.listed("nonlocal", "delta", nonlocal_["delta"], check.rational)
+    if any(d <= 0 for d in deltas):
+        check.fail("nonlocal", "delta", nonlocal_["delta"], "must be positive")
+    ms = check.listed("nonlocal", "m", nonlocal_["m"], check.integer)
+    rights = check.listed("boundary", "right", data["boundary"]["right"],
+                          lambda s, k, v: check.choice(s, k, v, tuple(BC_NAMES)))
+    bcs = list(dict.fromkeys(BC_NAMES[r] for r in rights))
+    problems = _solutions(check, load, bcs, E, length) if load else check.fail("load", "solution", None,
+                                                                              "or body_force is required in [load]")
+    use = check.listed("methods", "use", methods.get("use", list(COUPLING_METHODS)),
+                       lambda s, k, v: check.choice(s, k, v, COUPLING_METHODS))
+    variants = _variant_rule(check, methods.get("mscm_variant", "text"))
+    arith_text = methods.get("arithmetic", "float64")
+    if not isinstance(arith_text, str):
+        check.fail("methods", "arithmetic", arith_text, "must be a string: float64, exact or mpmath:DIGITS")
+    try:
+        arithmetic, dps = parse_arithmetic(arith_text)
+    except InputError as exc:
+        check.fail("methods", "arithmetic", arith_text, exc.rule)
+    if arithmetic == "exact":
+        for problem in problems:
+            man = manufactured_solution(problem.solution, E)
+            try:
+                man.exact(man.u, "solution")
+            except InputError as exc:
+                check.fail("methods", "arithmetic", arith_text, f"cannot be used with u = {problem.solution}: {exc.rule}")
+    wants = check.listed("output", "want", data["output"]["want"],
+                         lambda s, k, v: check.choice(s, k, v, OUTPUTS))
+    study, kappa, cond = data.get("study", {}), data.get("kappa", {}), data.get("conditioning", {})
+    fixed_m = check.integer("study", "fixed_m", study.get("fixed_m", ms[0]))
+    fixed_delta = check.rational("study", "fixed_delta", study.get("fixed_delta", fraction_str(deltas[0])))
+    kappa_methods = check.listed("kappa", "use", kappa.get("use", [u for u in use if u != "VHCM"] or use),
+                                 lambda s, k, v: check.choice(s, k, v, COUPLING_METHODS))
+    scene = Scene(path, title, length, E, a, b, tuple(problems), tuple(dict.fromkeys(deltas)),
+                  tuple(dict.fromkeys(ms)), tuple(dict.fromkeys(use)), variants, arithmetic, dps,
+                  tuple(dict.fromkeys(wants)), fixed_m, fixed_delta, _kappa_values(check, kappa),
+                  tuple(dict.fromkeys(kappa_methods)),
+                  check.integer("conditioning", "dense_max", cond.get("dense_max", 3000)),
+                  tuple(check.listed("conditioning", "m", cond.get("m", ms), check.integer)), data)
+    if fixed_m not in scene.ms:
+        check.fail("study", "fixed_m", fixed_m, f"must be one of [nonlocal] m = {_show(list(scene.ms))}")
+    if fixed_delta not in scene.deltas:
+        check.fail("study", "fixed_delta", study.get("fixed_delta"),
+                   f"must be one of [nonlocal] delta = {_show([fraction_str(d) for d in scene.deltas])}")
+    _check_geometry(check, scene)
+    return scene

@@ -1,0 +1,101 @@
+"""Adapters for ``pdcouple vmax`` and ``pdcouple taylor``: argparse helpers and pure functions.
+
+``run_vmax(args)`` turns the command-line strings into exact values and returns the JSON object of
+the CLI contract (issue 3, item 4) from :func:`symbolic.modeling_error.vmax_report`;
+``run_taylor(args)`` returns the text of an operator's or stencil's expansion
+(:func:`symbolic.taylor.render`). Bad input raises :class:`symbolic.errors.InputError` naming the
+argument; argparse itself only collects strings, so every rule lives here and in ``symbolic``.
+"""
+from __future__ import annotations
+
+import argparse
+
+from symbolic.errors import InputError
+from symbolic.numbers import parse_int, split_list
+
+TAYLOR_OPERATORS = ("pd", "pd-continuous", "sigma-plus", "sigma-minus", "sigma-minus-printed", "sigma-corrected",
+                    "central-second", "forward", "backward", "pd-stencil", "vhcm-node")
+
+
+def add_vmax_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    parser.add_argument("--bc", default="mixed", help="mixed (u(0) = 0, traction at l) or dirichlet")
+    parser.add_argument("--horizon", default="constant",
+                        help="constant (MDCM, MSCM) or variable (eq. 26, VHCM)")
+    parser.add_argument("--profile", default=None,
+                        help="user piecewise-linear horizon 'x0:d0,x1:d1,...' from a to b (overrides --horizon)")
+    parser.add_argument("--length", required=True, help="bar length l, exact (e.g. 7/2)")
+    parser.add_argument("--a", required=True, help="left interface a, 0 < a < b")
+    parser.add_argument("--b", required=True, help="right interface b, a < b < l")
+    parser.add_argument("--delta", required=True, help="horizon, exact (1/10), or the symbol 'delta' for a closed form")
+    parser.add_argument("--solution", required=True, help="polynomial manufactured solution u(x), e.g. 'x**4'")
+    parser.add_argument("--E", default="1", help="modulus of elasticity (cancels in v)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    return parser
+
+
+def _profile(text):
+    if text is None:
+        return None
+    pairs = []
+    for item in split_list(text):
+        if item.count(":") != 1:
+            raise InputError("--profile", f"expected 'x:delta_v' pairs separated by commas, got {item!r}")
+        pairs.append(tuple(part.strip() for part in item.split(":")))
+    return pairs
+
+
+def run_vmax(args: dict) -> dict:
+    """The ``pdcouple vmax`` JSON object for ``args`` (keys as the argparse destinations)."""
+    from symbolic.modeling_error import HORIZONS, vmax_report
+
+    horizon = args.get("horizon") or "constant"
+    profile = _profile(args.get("profile"))
+    if profile is None and horizon not in HORIZONS:
+        raise InputError("--horizon", f"must be one of {', '.join(HORIZONS)}, got {horizon!r}")
+    for name in ("length", "a", "b", "delta", "solution"):
+        if args.get(name) is None:
+            raise InputError(f"--{name}", "is required")
+    return vmax_report(args["length"], args["a"], args["b"], args["delta"], args["solution"],
+                       args.get("bc") or "mixed", profile or horizon, args.get("E") or "1")
+
+
+def format_vmax(report: dict) -> str:
+    """A short human-readable form of :func:`run_vmax`'s result."""
+    lines = [f"v_max = {report['v_max']} (≈ {report['v_max_float']}) at x = {report['x_max']}"
+             f"  [set {report['x_max_set']}]",
+             f"v_min = {report['v_min']} (≈ {report['v_min_float']}) at x = {report['x_min']}",
+             f"v(x) = {report['v']}", f"valid for: {report['valid_for']}"]
+    return "\n".join(lines)
+
+
+def add_taylor_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    parser.add_argument("--operator", required=True, help="one of " + ", ".join(TAYLOR_OPERATORS))
+    parser.add_argument("--order", default="4", help="keep terms up to (small parameter)**order")
+    parser.add_argument("--m", default=None, help="m = delta/h for pd-stencil (and for FD stencils in delta)")
+    parser.add_argument("--horizon-nodes", dest="horizon_nodes", default=None,
+                        help="node horizon q (in units of h) for vhcm-node")
+    parser.add_argument("--variable", default=None, help="expand in 'h' or 'delta' (default: natural one)")
+    return parser
+
+
+def run_taylor(args: dict) -> str:
+    """The text printed by ``pdcouple taylor``."""
+    from symbolic.taylor import render
+
+    name = args.get("operator")
+    if name not in TAYLOR_OPERATORS:
+        raise InputError("--operator", f"must be one of {', '.join(TAYLOR_OPERATORS)}, got {name!r}")
+    order = parse_int(args.get("order") or "4", "--order", minimum=0, maximum=40)
+    m = None if args.get("m") is None else parse_int(args["m"], "--m", minimum=1, maximum=256)
+    q = None if args.get("horizon_nodes") is None else parse_int(args["horizon_nodes"], "--horizon-nodes",
+                                                                 minimum=1, maximum=256)
+    variable = args.get("variable")
+    if variable not in (None, "h", "delta"):
+        raise InputError("--variable", f"must be h or delta, got {variable!r}")
+    if name == "pd-stencil" and m is None:
+        raise InputError("--m", "is required for pd-stencil")
+    if name == "vhcm-node" and q is None:
+        raise InputError("--horizon-nodes", "is required for vhcm-node")
+    if variable == "delta" and name in ("central-second", "forward", "backward") and m is None:
+        raise InputError("--m", "is required to write an FD stencil in delta = m h")
+    return render(name, order, m=m, horizon_nodes=q, in_delta=None if variable is None else variable == "delta")

@@ -1,0 +1,388 @@
+"""The modeling error v(x) of section 3.2, exactly, for any polynomial manufactured solution.
+
+In Ω_δ = (a, b) the peridynamic operator with κ̄ = 2E/δ_v(x)² (eqs. 5, 9, 27, 28) applied to a
+polynomial u is, exactly (:mod:`symbolic.taylor`), ``-E u'' - Σ_{k≥2} c_k E δ_v(x)^(2k-2) u^(2k)``
+with c_k = 2/(k (2k)!). The modeling error v = (coupled solution) - u then solves the two-point
+problem of eq. (16) with all terms of the expansion:
+
+    -E v'' = Σ_{k≥2} c_k E δ_v(x)^(2k-2) u^(2k)(x) on (a, b),   -E v'' = 0 on (0, a) ∪ (b, ℓ),
+    v, E v' continuous at a and b,   v(0) = 0,   v'(ℓ) = 0 (mixed) or v(ℓ) = 0 (dirichlet).
+
+E cancels. The horizon profile is constant δ (MDCM, MSCM), eq. (26) (VHCM) or any piecewise-linear
+profile, so v is piecewise polynomial; it is integrated exactly (:func:`solve_two_point`) and its
+extrema are exact rationals or algebraic numbers, or closed forms in the symbol δ. Main entry
+points: :func:`modeling_error` and, for the CLI, :func:`vmax_report`. :func:`discrete_prediction`
+replaces c_k δ_v^(2k-2) by the PD stencil's modified equation minus the FD reference's
+(item 3 of issue 3): what Δ_max of a discrete scheme tends to at fixed m.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+
+import sympy as sp
+
+from .errors import InputError
+from .expressions import delta, parse_expression, x
+from .numbers import fraction_str, parse_rational
+from .taylor import discrete_source_coefficient, pd_coefficient
+
+_t = sp.Symbol("t", real=True)
+BCS = ("mixed", "dirichlet")
+HORIZONS = ("constant", "variable")
+METHODS = ("MDCM", "MSCM", "VHCM")
+
+
+@dataclass(frozen=True)
+class HorizonProfile:
+    """δ_v(x) on [a, b], linear between ``nodes`` ((a, δ_0), ..., (b, δ_n))."""
+
+    name: str
+    nodes: tuple[tuple[sp.Expr, sp.Expr], ...]
+
+    def pieces(self) -> tuple[tuple[sp.Expr, sp.Expr, sp.Expr], ...]:
+        out = []
+        for (x0, d0), (x1, d1) in zip(self.nodes, self.nodes[1:]):
+            out.append((x0, x1, sp.expand(d0 + (d1 - d0) * (x - x0) / (x1 - x0))))
+        return tuple(out)
+
+
+def constant_profile(a, b, d) -> HorizonProfile:
+    return HorizonProfile("constant", ((a, d), (b, d)))
+
+
+def variable_profile(a, b, d) -> HorizonProfile:
+    """Eq. (26): x - a, then δ, then b - x; for 2δ ≥ b - a the tent min(x - a, b - x)."""
+    if d.is_Symbol or 2 * d < b - a:
+        return HorizonProfile("variable", ((a, 0 * d), (a + d, d), (b - d, d), (b, 0 * d)))
+    return HorizonProfile("variable", ((a, 0), ((a + b) / 2, (b - a) / 2), (b, 0)))
+
+
+def profile_from_points(points, a, b, length) -> HorizonProfile:
+    """A user profile: (x_i, δ_i) pairs with x_0 = a < x_1 < ... < x_n = b and 0 ≤ δ_i."""
+    try:
+        nodes = tuple((_rational(p, "--profile"), _rational(q, "--profile")) for p, q in points)
+    except (TypeError, ValueError):
+        raise InputError("--profile", "must be a list of (x, delta_v) pairs") from None
+    if len(nodes) < 2 or nodes[0][0] != a or nodes[-1][0] != b:
+        raise InputError("--profile", f"nodes must start at a = {a} and end at b = {b}")
+    if any(x1 <= x0 for (x0, _), (x1, _) in zip(nodes, nodes[1:])):
+        raise InputError("--profile", "node positions must increase strictly")
+    for xi, di in nodes:
+        if di < 0 or xi - di < 0 or xi + di > length:
+            raise InputError("--profile", f"need 0 ≤ δ_v and [x - δ_v, x + δ_v] inside [0, ℓ]; fails at x = {xi}")
+    return HorizonProfile("profile", nodes)
+
+
+def _rational(value, argument: str) -> sp.Rational:
+    if isinstance(value, sp.Basic):
+        if not value.is_Rational:
+            raise InputError(argument, f"must be an exact rational number, got {value}")
+        return value
+    f = parse_rational(value, argument)
+    return sp.Rational(f.numerator, f.denominator)
+
+
+def pd_source(u: sp.Expr, profile: HorizonProfile, coefficient=None) -> tuple:
+    """Pieces (lo, hi, s) of s/E = Σ_{k≥2} c_k δ_v^(2k-2) u^(2k) on the profile's pieces.
+
+    ``coefficient(k, δ_v)`` replaces c_k δ_v^(2k-2) (used by :func:`discrete_prediction`).
+    """
+    degree = sp.degree(u, x)
+    coefficient = coefficient or (lambda k, dv: pd_coefficient(k) * dv ** (2 * k - 2))
+    out = []
+    for lo, hi, dv in profile.pieces():
+        s = sum((coefficient(k, dv) * sp.diff(u, x, 2 * k) for k in range(2, degree // 2 + 1)), sp.Integer(0))
+        out.append((lo, hi, sp.expand(s)))
+    return tuple(out)
+
+
+def solve_two_point(source, length, bc: str) -> tuple:
+    """Exact v on [0, ℓ] for -v'' = s (pieces (lo, hi, s) covering [a, b], 0 elsewhere).
+
+    v(x) = C x - ∫_0^x (x - t) s(t) dt, with C = ∫ s (mixed: v'(ℓ) = 0) or
+    C = ∫ (ℓ - t) s / ℓ (dirichlet: v(ℓ) = 0). Breakpoints may be symbolic (e.g. a + δ).
+    """
+    a, b = source[0][0], source[-1][1]
+    pieces = ((sp.Integer(0), a, sp.Integer(0)),) + tuple(source) + ((b, length, sp.Integer(0)),)
+    ints = []
+    for lo, hi, s in pieces:
+        s_int = sp.integrate(s.subs(x, _t), _t)
+        ts_int = sp.integrate(sp.expand(_t * s.subs(x, _t)), _t)
+        m0 = sp.expand(s_int.subs(_t, hi) - s_int.subs(_t, lo))
+        m1 = sp.expand(ts_int.subs(_t, hi) - ts_int.subs(_t, lo))
+        q = x * (s_int.subs(_t, x) - s_int.subs(_t, lo)) - (ts_int.subs(_t, x) - ts_int.subs(_t, lo))
+        ints.append((m0, m1, q))
+    total0 = sum(m0 for m0, _, _ in ints)
+    total1 = sum(m1 for _, m1, _ in ints)
+    slope = total0 if bc == "mixed" else total0 - total1 / length
+    out, before = [], sp.Integer(0)
+    for (lo, hi, _), (m0, m1, q) in zip(pieces, ints):
+        out.append((lo, hi, sp.expand(slope * x - before - q)))
+        before = before + x * m0 - m1
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class Extremum:
+    """An extreme value, its leftmost location ``x`` and the set where it is attained."""
+
+    value: sp.Expr
+    x: sp.Expr
+    where: sp.Set
+
+
+def _sign(d: sp.Expr) -> int:
+    if d.is_Rational:
+        return int(sp.sign(d))
+    approx = sp.N(d, 60)
+    if abs(approx) > sp.Float("1e-45", 60):
+        return 1 if approx > 0 else -1
+    if sp.minimal_polynomial(d, _t) == _t:
+        return 0
+    raise ArithmeticError(f"cannot decide the sign of {d}")
+
+
+def _value_at(poly: sp.Poly, r: sp.Expr) -> sp.Expr:
+    if r.is_Rational:
+        return poly.eval(r)
+    mp = sp.minimal_polynomial(r, x, polys=True)
+    return sp.expand(poly.rem(mp).as_expr().subs(x, r))
+
+
+def _candidates(pieces):
+    """(value, set, kind) for every piece end, interior critical point and plateau."""
+    out = []
+    for i, (lo, hi, v) in enumerate(pieces):
+        poly = sp.Poly(v, x)
+        dpoly = poly.diff(x)
+        if dpoly.is_zero:
+            out.append((poly.eval(lo), sp.Interval(lo, hi), ("plateau", i, None)))
+            continue
+        out.append((poly.eval(lo), sp.FiniteSet(lo), ("end", i, "lo")))
+        out.append((poly.eval(hi), sp.FiniteSet(hi), ("end", i, "hi")))
+        for r in sorted(set(dpoly.real_roots()), key=lambda r: sp.N(r, 30)):
+            if lo < r < hi:
+                out.append((_value_at(poly, r), sp.FiniteSet(r), ("root", i, r)))
+    return out
+
+
+def _best(pieces, sense: int):
+    """Exact extremum (sense = 1: max, -1: min) of numeric pieces, with the kinds attaining it."""
+    best, ties = None, []
+    for value, where, kind in _candidates(pieces):
+        c = 1 if best is None else sense * _sign(value - best)
+        if c > 0:
+            best, ties = value, [(where, kind)]
+        elif c == 0:
+            ties.append((where, kind))
+    where = sp.Union(*[w for w, _ in ties])
+    leftmost = min((w.start if isinstance(w, sp.Interval) else min(w, key=lambda r: sp.N(r, 30))
+                    for w, _ in ties), key=lambda r: sp.N(r, 30))
+    return Extremum(best, leftmost, where), [k for _, k in ties]
+
+
+def _symbolic_best(pieces, sense: int, probes):
+    """Closed form in δ: the extremum's kind is found at small exact δ (δ → 0+) and carried over."""
+    for p in probes:
+        numeric = [(lo.subs(delta, p), hi.subs(delta, p), v.subs(delta, p)) for lo, hi, v in pieces]
+        kinds = _best(numeric, sense)[1]
+    sets, found = [], []
+    for kind, i, extra in kinds:
+        lo, hi, v = pieces[i]
+        if kind == "plateau":
+            found.append((sp.expand(v.subs(x, lo)), lo))
+            sets.append(sp.Interval(lo, hi))
+            continue
+        if kind == "end":
+            at = lo if extra == "lo" else hi
+        else:
+            at = _root_branch(sp.diff(v, x), extra, probes[-1])
+        found.append((sp.expand(v.subs(x, at)), at))
+        sets.append(sp.FiniteSet(at))
+    value, at = found[0]
+    return Extremum(value, at, sp.Union(*sets))
+
+
+def _root_branch(dv: sp.Expr, numeric_root, probe) -> sp.Expr:
+    poly = sp.Poly(dv, x)
+    if poly.degree() > 4:
+        raise InputError("--delta", f"no closed form in delta: v' has degree {poly.degree()} on the piece "
+                         "holding the extremum; give delta as a number")
+    target = complex(sp.N(numeric_root, 30))
+    root = min(sp.roots(poly, multiple=True), key=lambda r: abs(complex(sp.N(r.subs(delta, probe), 30)) - target))
+    return sp.expand(root) if root.is_polynomial(delta) else root
+
+
+@dataclass(frozen=True)
+class ModelingError:
+    """v(x) of eqs. (16)-(19) generalized, with its exact extrema (see the module docstring)."""
+
+    length: sp.Rational
+    a: sp.Rational
+    b: sp.Rational
+    delta: sp.Expr
+    bc: str
+    horizon: str
+    solution: sp.Expr
+    source: tuple
+    pieces: tuple
+    v: sp.Piecewise
+    maximum: Extremum
+    minimum: Extremum
+    valid_for: str
+    probes: tuple = ()
+
+    v_max = property(lambda self: self.maximum.value)
+    x_max = property(lambda self: self.maximum.x)
+    x_max_set = property(lambda self: self.maximum.where)
+    v_min = property(lambda self: self.minimum.value)
+    x_min = property(lambda self: self.minimum.x)
+    x_min_set = property(lambda self: self.minimum.where)
+
+    @property
+    def extreme(self) -> Extremum:
+        """The extremum of largest magnitude (the maximum on a tie), for δ → 0+ if symbolic."""
+        probe = {delta: self.probes[-1]} if self.probes else {}
+        bigger = _sign(abs(self.v_max.subs(probe)) - abs(self.v_min.subs(probe)))
+        return self.maximum if bigger >= 0 else self.minimum
+
+    def at(self, point) -> sp.Expr:
+        """v at an exact point of [0, ℓ]."""
+        for lo, hi, v in self.pieces:
+            if _sign(sp.sympify(point) - hi) <= 0:
+                return sp.expand(v.subs(x, point))
+        raise ValueError(f"{point} outside [0, {self.length}]")
+
+
+def parse_solution(solution, argument: str = "--solution") -> sp.Expr:
+    """A polynomial in x with rational coefficients (a string is parsed safely)."""
+    u = parse_expression(solution, argument) if isinstance(solution, str) else sp.sympify(solution)
+    if not u.free_symbols <= {x} or not u.is_polynomial(x):
+        raise InputError(argument, f"must be a polynomial in x, got {u}")
+    if sp.Poly(u, x).domain not in (sp.ZZ, sp.QQ):
+        raise InputError(argument, f"coefficients must be exact rationals, got {u}")
+    return sp.expand(u)
+
+
+def _geometry(length, a, b, delta_value, bc, E):
+    length, a, b = _rational(length, "--length"), _rational(a, "--a"), _rational(b, "--b")
+    if not 0 < a:
+        raise InputError("--a", f"must satisfy 0 < a, got {a}")
+    if not a < b:
+        raise InputError("--a", f"must satisfy a < b, got a = {a}, b = {b}")
+    if not b < length:
+        raise InputError("--b", f"must satisfy b < length, got b = {b}, length = {length}")
+    if isinstance(delta_value, str) and delta_value.strip() == "delta" or delta_value == delta:
+        d = delta
+    else:
+        d = _rational(delta_value, "--delta")
+        if d <= 0:
+            raise InputError("--delta", f"must be positive, got {d}")
+    if bc not in BCS:
+        raise InputError("--bc", f"must be one of {', '.join(BCS)}, got {bc!r}")
+    if _rational(E, "--E") <= 0:
+        raise InputError("--E", "must be positive")
+    return length, a, b, d
+
+
+def modeling_error(length, a, b, delta_value, solution, bc: str = "mixed", horizon="constant",
+                   E=1, coefficient=None, name: str | None = None) -> ModelingError:
+    """v(x), v_max, x_max, v_min ... for the bar [0, ℓ] (eqs. 16-21, 70, 73-75 generalized).
+
+    ``delta_value`` is an exact number or the symbol δ (closed form, assuming δ ≤ min(a, ℓ - b)
+    for a constant horizon, 2δ ≤ b - a for eq. 26); ``horizon`` is 'constant', 'variable' or a
+    list of (x, δ_v) pairs; E is checked but cancels.
+    """
+    length, a, b, d = _geometry(length, a, b, delta_value, bc, E)
+    u = parse_solution(solution)
+    if horizon == "constant":
+        if d != delta and (d > a or d > length - b):
+            raise InputError("--delta", f"the overlaps (a - δ, a), (b, b + δ) must lie in [0, ℓ]: "
+                             f"need δ ≤ {min(a, length - b)}, got {d}")
+        profile = constant_profile(a, b, d)
+        valid = f"delta <= {sp.Min(a, length - b)}" if d == delta else "exact"
+    elif horizon == "variable":
+        profile = variable_profile(a, b, d)
+        valid = f"delta <= {(b - a) / 2} (eq. 26: a + delta <= b - delta)" if d == delta else "exact"
+    elif isinstance(horizon, str):
+        raise InputError("--horizon", f"must be one of {', '.join(HORIZONS)} or a list of points, got {horizon!r}")
+    else:
+        if d == delta:
+            raise InputError("--delta", "a user profile needs numeric node values")
+        profile, valid = profile_from_points(horizon, a, b, length), "exact"
+    source = pd_source(u, profile, coefficient)
+    pieces = tuple(p for p in solve_two_point(source, length, bc) if p[0] != p[1])
+    v = sp.Piecewise(*[(piece, x <= hi) for lo, hi, piece in pieces])
+    probes = ()
+    if d == delta:
+        cap = sp.Min(a, length - b) if horizon == "constant" else (b - a) / 2
+        probes = (cap / 64, cap / 1024)
+        maximum, minimum = _symbolic_best(pieces, 1, probes), _symbolic_best(pieces, -1, probes)
+        valid += f"; extremum branch chosen as delta -> 0+ (checked at delta = {', '.join(map(str, probes))})"
+    else:
+        (maximum, _), (minimum, _) = _best(pieces, 1), _best(pieces, -1)
+    return ModelingError(length, a, b, d, bc, name or profile.name, u, source, pieces, v, maximum, minimum,
+                         valid, probes)
+
+
+def discrete_prediction(length, a, b, delta_value, m: int, solution, bc: str = "mixed",
+                        method: str = "MDCM", E=1) -> ModelingError:
+    """Leading behaviour of the discrete Δ(x) = u_CM - u_FDM at fixed m = δ/h (issue 3, item 3).
+
+    The source c_k δ_v^(2k-2) becomes h^(2k-2) (A_k(δ_v/h) - A_k(1)): the trapezoidal PD stencil's
+    modified equation minus that of the FD reference (:func:`symbolic.taylor.pd_stencil_coefficient`).
+    MDCM/MSCM use δ_v = δ, VHCM eq. (26) (node a + k h has horizon min(k, m) h). Interface rows
+    contribute O(δ³), so Δ_max = (this v_max) + O(δ³); for k = 2 the factor is 1 - 1/m².
+    """
+    if method not in METHODS:
+        raise InputError("--method", f"must be one of {', '.join(METHODS)}, got {method!r}")
+    if not isinstance(m, int) or m < 1:
+        raise InputError("--m", f"must be a positive integer, got {m!r}")
+    step = (delta if delta_value in (delta, "delta") else _rational(delta_value, "--delta")) / m
+    return modeling_error(length, a, b, delta_value, solution, bc, "variable" if method == "VHCM" else "constant",
+                          E, coefficient=lambda k, dv: discrete_source_coefficient(k, dv, step),
+                          name=f"{method} m={m} (discrete prediction)")
+
+
+def relative_error_limit(m: int) -> sp.Rational:
+    """lim_{δ→0} E_r at fixed m for every method when the δ² part of v_max is nonzero: 1/m²."""
+    return sp.Rational(1, m * m)
+
+
+def exact_str(value) -> str:
+    value = sp.sympify(value)
+    return fraction_str(Fraction(int(value.p), int(value.q))) if value.is_Rational else sp.sstr(value)
+
+
+def _float(value):
+    value = sp.sympify(value)
+    return None if value.free_symbols else float(value)
+
+
+def _set_floats(where: sp.Set):
+    parts = where.args if isinstance(where, sp.Union) else (where,)
+    out = []
+    for part in parts:
+        if isinstance(part, sp.Interval):
+            out.append([_float(part.start), _float(part.end)])
+        else:
+            out.extend([_float(r), _float(r)] for r in part)
+    return out
+
+
+def vmax_report(length, a, b, delta_value, solution, bc: str = "mixed", horizon="constant", E=1) -> dict:
+    """The JSON object of ``pdcouple vmax`` (exact strings and floats)."""
+    me = modeling_error(length, a, b, delta_value, solution, bc, horizon, E)
+    ext = me.extreme
+    report = {"bc": me.bc, "horizon": me.horizon, "length": exact_str(me.length), "a": exact_str(me.a),
+              "b": exact_str(me.b), "delta": exact_str(me.delta), "E": exact_str(_rational(E, "--E")),
+              "solution": sp.sstr(me.solution)}
+    for label, e in (("max", me.maximum), ("min", me.minimum), ("extreme", ext)):
+        report.update({f"v_{label}": exact_str(e.value), f"v_{label}_float": _float(e.value),
+                       f"x_{label}": exact_str(e.x), f"x_{label}_float": _float(e.x),
+                       f"x_{label}_set": sp.sstr(e.where), f"x_{label}_set_float": _set_floats(e.where)})
+    report["v"] = sp.sstr(me.v)
+    report["source"] = sp.sstr(sp.Piecewise((0, x < me.a), *[(s, x <= hi) for lo, hi, s in me.source], (0, True)))
+    report["valid_for"] = me.valid_for
+    return report

@@ -1,0 +1,82 @@
+"""Helpers for the scene tests: write a scene file, run `pdcouple run` as the CLI would."""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import json
+
+from pdcouple import cli
+from pdcouple.scene_cli import add_run_arguments, run_scene_command
+from symbolic.errors import InputError
+
+ISSUE_SCENE = '''
+[bar]
+length = "3"
+E = "1"
+[load]
+solution = "x**4"
+[boundary]
+right = "neumann"
+[nonlocal]
+a = "1"
+b = "2"
+delta = ["1/8", "1/16"]
+m = [2, 4, 8]
+[methods]
+use = ["MDCM", "MSCM", "VHCM"]
+mscm_variant = "text"
+arithmetic = "float64"
+[output]
+want = ["delta_max", "relative_error", "v_max"]
+'''
+
+
+def scene_text(**changes) -> str:
+    """ISSUE_SCENE with `key = value` lines replaced (key given as section__key)."""
+    lines = ISSUE_SCENE.strip().splitlines()
+    section = ""
+    out = []
+    for line in lines:
+        if line.startswith("["):
+            section = line.strip("[]")
+        name = line.split("=")[0].strip()
+        replacement = changes.pop(f"{section}__{name}", None)
+        out.append(f"{name} = {replacement}" if replacement is not None else line)
+    assert not changes, changes
+    return "\n".join(out) + "\n"
+
+
+def write_scene(tmp_path, text: str, name: str = "scene.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def _has_run_command() -> bool:
+    parser = cli._parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return "run" in sub.choices
+
+
+def run_cli(argv: list[str]) -> tuple[int, str, str]:
+    """(exit status, stdout, stderr) of `pdcouple run ARGV` (emulated until cli.py wires it)."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        if _has_run_command():
+            status = cli.main(["run", *argv])
+        else:
+            parser = argparse.ArgumentParser(prog="pdcouple run")
+            add_run_arguments(parser)
+            try:
+                status = run_scene_command(parser.parse_args(argv))
+            except InputError as exc:
+                print(f"pdcouple: error: {exc}", file=err)
+                status = 2
+    return status, out.getvalue(), err.getvalue()
+
+
+def run_json(path) -> dict:
+    status, out, err = run_cli([str(path), "--json", "--quiet"])
+    assert status == 0, err
+    return json.loads(out)

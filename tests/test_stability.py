@@ -1,0 +1,218 @@
+"""Cancellation-safe Δ (numeric.delta, docs/stability.md) against exact-rational references.
+
+Two references, both independent of the double-double code under test:
+
+* ``solve_exact`` (banded rational elimination, python-flint) where it is affordable (N ≲ 1500);
+* :func:`exact_refined`: iterative refinement whose residuals ``b − A x`` are evaluated *exactly*
+  in integer arithmetic (x held as integers × 2^-S, the matrix as integers × 1/Q, the data f_b(x_k)
+  as exact Fractions). Each step reduces the error by eps·cond(A); when the correction falls to
+  2^-120 |x|, x equals the exact discrete solution of the exact-data problem to ~1e-36 relative,
+  at O(N · bandwidth) big-integer operations per step instead of the superlinear cost of the
+  rational elimination (214 s for one MSCM system at δ = 1/256, m = 8).
+
+Tolerances: the float path must give Δ_max to 1e-8 relative (issue 6). What remains after the
+stable path is the rounding of the data f_b(x_k) and of the float64 nodes (common to both models,
+entering Δ only through (S_CM − S_FDM) δf), measured at ≤ 3e-13 relative.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from numeric.delta import BandedLU, copy_nodes, dd_matrix
+from paper_cases import paper_case
+from pdcouple.cases import grid_sizes, kernel, loads, run_case, solve_reference
+
+S_BITS = 1140  # x = X · 2^-S: every double's bits (exponent ≥ -1074) land on integers
+VARIANTS = (("MDCM", "text"), ("MSCM", "text"), ("MSCM", "published"), ("VHCM", "text"))
+BCS = ("mixed", "dirichlet")
+
+
+def _to_scaled_int(values: np.ndarray) -> np.ndarray:
+    """Exact integers X with values = X · 2^-S (object array)."""
+    mant, expo = np.frexp(values)
+    ints = (mant * 2.0 ** 53).astype(np.int64).astype(object)
+    shifts = (expo.astype(np.int64) - 53 + S_BITS).astype(object)
+    assert all(s >= 0 for s in shifts)
+    return np.array([int(i) << int(s) for i, s in zip(ints, shifts)], dtype=object)
+
+
+def _int_matvec(ab: np.ndarray, lower: int, upper: int, X: np.ndarray) -> np.ndarray:
+    n = ab.shape[1]
+    acc = np.zeros(n, dtype=object)
+    acc[:] = 0
+    for d in range(lower + upper + 1):
+        shift = d - upper
+        j0, j1 = max(0, -shift), min(n, n - shift)
+        if j0 < j1 and any(v != 0 for v in ab[d, j0:j1]):
+            acc[j0 + shift:j1 + shift] += ab[d, j0:j1] * X[j0:j1]
+    return acc
+
+
+def exact_refined_solve(mod, sizes, h, E, K, fb_exact, g, u0, ul, float_ab, offset=None, max_iter=40):
+    """Exact-residual iterative refinement; returns (X, S) with the solution = X · 2^-S exactly
+    to the last correction (below 2^-120 |x|). ``offset`` (integers at scale S) is added to x."""
+    V = mod.values(Fraction(1), Fraction(E), Fraction(h), Fraction(K), Fraction)
+    Q = math.lcm(*(v.denominator for v in V))
+    lower, upper = mod.bands(*sizes)
+    size = mod.size(*sizes)
+    ab = np.zeros((lower + upper + 1, size), dtype=object)
+    ab[:] = 0
+    mod.banded(*sizes, np.array([int(v * Q) for v in V], dtype=object), ab)
+    b = np.zeros(size, dtype=object)
+    b[:] = Fraction(0)
+    mod.rhs(*sizes, np.asarray(fb_exact, dtype=object), Fraction(g), Fraction(u0), Fraction(ul), b)
+    D = math.lcm(*(Fraction(v).denominator for v in b))
+    B = np.array([int(Fraction(v) * D * Q) << S_BITS for v in b], dtype=object)
+    denominator = D * Q << S_BITS
+    X = np.zeros(size, dtype=object)
+    X[:] = 0
+    if offset is not None:
+        X = X + offset
+    lu = BandedLU(float_ab, lower, upper)
+    for _ in range(max_iter):
+        R = B - D * _int_matvec(ab, lower, upper, X)
+        r = np.array([int(v) / denominator if v else 0.0 for v in R], dtype=float)
+        d = lu.solve(r)
+        X = X + _to_scaled_int(d)
+        scale = max(abs(int(v)) for v in X) / (1 << S_BITS)
+        if np.max(np.abs(d)) <= 2.0 ** -120 * scale:
+            return X
+    raise AssertionError("exact-residual refinement did not converge")
+
+
+def exact_refined(case):
+    """(Δ as floats, Δ_max) of ``case`` for exact data, by :func:`exact_refined_solve`."""
+    ex = replace(case, arithmetic="exact")
+    fsizes = grid_sizes(replace(case, method="FDM"))
+    data = loads(ex, sum(fsizes))
+    ref = solve_reference(case)
+    fmod = kernel("FDM", case.bc, case.m)
+    from numeric import assemble
+    fab = assemble(fmod, *fsizes, case.h, case.E, ref.loads.fb, arithmetic="float64").ab
+    XF = exact_refined_solve(fmod, fsizes, case.h, case.E, case.E, data.fb, data.g, data.u0, data.ul, fab)
+    XF = fmod.to_grid(*fsizes, XF)
+    cmod = kernel(case.method, case.bc, case.m, case.variant)
+    sizes = grid_sizes(case)
+    cab = assemble(cmod, *sizes, case.h, case.E, ref.loads.fb, arithmetic="float64",
+                   kappa_factor=case.kappa_factor).ab
+    offset = XF[copy_nodes(cmod, *sizes)]
+    XC = exact_refined_solve(cmod, sizes, case.h, case.E, case.E * case.kappa_factor, data.fb, data.g, data.u0,
+                             data.ul, cab, offset=offset)
+    diff = cmod.to_grid(*sizes, XC) - XF
+    values = np.array([int(v) / (1 << S_BITS) for v in diff], dtype=float)
+    return values, int(max(diff)) / (1 << S_BITS)
+
+
+def _grid(deltas, ms):
+    return [(method, variant, bc, delta, m) for method, variant in VARIANTS for bc in BCS
+            for delta in deltas for m in ms]
+
+
+def _relative(a, b):
+    return abs(float(a) - float(b)) / abs(float(b))
+
+
+# --- the reference itself, against the rational elimination --------------------------------------
+
+@pytest.mark.parametrize("method,variant", VARIANTS)
+@pytest.mark.parametrize("bc", BCS)
+def test_exact_refined_reference_equals_rational_elimination(method, variant, bc):
+    case = paper_case(method, bc, Fraction(1, 16), 4, variant)
+    exact = run_case(replace(case, arithmetic="exact"))
+    values, dmax = exact_refined(case)
+    assert dmax == pytest.approx(float(exact.delta_max), rel=1e-15)
+    assert np.max(np.abs(values - np.array(exact.delta, dtype=float))) <= 1e-15 * abs(float(exact.delta_max))
+
+
+def test_copy_nodes_match_the_layout():
+    from symbolic.layouts import build_layout
+    for method, variant in VARIANTS + (("FDM", "text"),):
+        for bc in BCS:
+            for m in (1, 2, 5, 8):
+                case = paper_case(method, bc, Fraction(1, 8), m, variant)
+                sizes = grid_sizes(case)
+                anchors = {"0": 0, "a": sizes[0], "b": sizes[0] + sizes[1], "l": sum(sizes)}
+                layout = build_layout(method, bc, m, variant)
+                expected = np.concatenate([np.arange(anchors[c.first.anchor] + c.first.offset,
+                                                     anchors[c.last.anchor] + c.last.offset + 1)
+                                           for c in layout.copies])
+                nodes = copy_nodes(kernel(method, bc, m, variant), *sizes)
+                assert np.array_equal(nodes, expected), (method, bc, m)
+
+
+def test_double_double_matrix_is_the_exact_matrix_rounded():
+    case = paper_case("VHCM", "mixed", Fraction(1, 24), 3)
+    sizes = grid_sizes(case)
+    mod = kernel("VHCM", "mixed", 3)
+    A = dd_matrix(mod, *sizes, case.h, case.E, case.E)
+    from numeric import assemble
+    exact = assemble(mod, *sizes, case.h, case.E, np.zeros(sum(sizes) + 1, dtype=object), arithmetic="exact").ab
+    for d in range(exact.shape[0]):
+        for j in range(0, exact.shape[1], 7):
+            err = Fraction(A.hi[d, j]) + Fraction(A.lo[d, j]) - exact[d, j]
+            assert abs(err) <= abs(exact[d, j]) * Fraction(1, 2 ** 104)
+
+
+# --- the float path against the references -------------------------------------------------------
+
+@pytest.mark.parametrize("method,variant,bc,delta,m", _grid([Fraction(1, 8), Fraction(1, 16)], (2, 4, 8)))
+def test_stable_delta_max_matches_rational_elimination(method, variant, bc, delta, m):
+    case = paper_case(method, bc, delta, m, variant)
+    exact = run_case(replace(case, arithmetic="exact"))
+    result = run_case(case)
+    assert result.refinement["converged"] and result.refinement["reference"]["converged"]
+    assert _relative(result.delta_max, exact.delta_max) <= 1e-8
+    assert result.index_at_max == exact.index_at_max or \
+        abs(float(exact.delta[result.index_at_max]) - float(exact.delta_max)) <= 1e-12 * abs(float(exact.delta_max))
+
+
+@pytest.mark.parametrize("method,variant,bc,delta,m", _grid([Fraction(1, 32), Fraction(1, 128), Fraction(1, 256)], (2, 4, 8)))
+def test_stable_delta_max_small_delta(method, variant, bc, delta, m):
+    case = paper_case(method, bc, delta, m, variant)
+    values, dmax = exact_refined(case)
+    result = run_case(case)
+    assert _relative(result.delta_max, dmax) <= 1e-8
+    assert np.max(np.abs(result.delta - values)) <= 1e-8 * abs(dmax)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method,variant,bc,delta,m",
+                         _grid([Fraction(1, 512), Fraction(1, 1024), Fraction(1, 2048)], (2, 4, 8)))
+def test_stable_delta_max_smallest_delta(method, variant, bc, delta, m):
+    case = paper_case(method, bc, delta, m, variant)
+    values, dmax = exact_refined(case)
+    result = run_case(case)
+    assert result.refinement["converged"]
+    assert _relative(result.delta_max, dmax) <= 1e-8
+    assert np.max(np.abs(result.delta - values)) <= 1e-8 * abs(dmax)
+
+
+def test_naive_path_loses_digits_that_the_stable_path_keeps():
+    """At δ = 1/256, m = 8 the naive subtraction is off by ≳ 1e-6 relative for MDCM (docs table)."""
+    case = paper_case("MDCM", "dirichlet", Fraction(1, 256), 8)
+    _, dmax = exact_refined(case)
+    stable, naive = run_case(case), run_case(replace(case, delta_method="naive"))
+    assert _relative(stable.delta_max, dmax) <= 1e-12
+    assert _relative(naive.delta_max, dmax) > 1e3 * _relative(stable.delta_max, dmax)
+
+
+def test_stable_and_naive_agree_for_large_delta():
+    case = paper_case("MSCM", "mixed", Fraction(1, 8), 2)
+    assert _relative(run_case(replace(case, delta_method="naive")).delta_max, run_case(case).delta_max) <= 1e-9
+
+
+def test_kappa_factor_goes_through_the_stable_path():
+    case = paper_case("MDCM", "mixed", Fraction(1, 16), 2, kappa_factor=Fraction(9, 10))
+    exact = np.array(run_case(replace(case, arithmetic="exact")).delta, dtype=float)
+    assert np.max(np.abs(run_case(case).delta - exact)) <= 1e-10 * np.max(np.abs(exact))
+
+
+def test_unknown_delta_method_is_refused():
+    from symbolic.errors import InputError
+    with pytest.raises(InputError, match="delta-method"):
+        grid_sizes(replace(paper_case("MDCM", "mixed", Fraction(1, 8), 2), delta_method="fast"))
