@@ -182,11 +182,13 @@ def _best(pieces, sense: int):
     return Extremum(best, leftmost, where), [k for _, k in ties]
 
 
-def _symbolic_best(pieces, sense: int, probes):
-    """Closed form in δ: the extremum's kind is found at small exact δ (δ → 0+) and carried over."""
-    for p in probes:
-        numeric = [(lo.subs(delta, p), hi.subs(delta, p), v.subs(delta, p)) for lo, hi, v in pieces]
-        kinds = _best(numeric, sense)[1]
+def _at_delta(pieces, value):
+    return [(lo.subs(delta, value), hi.subs(delta, value), v.subs(delta, value)) for lo, hi, v in pieces]
+
+
+def _symbolic_best(pieces, sense: int, probe):
+    """Closed form in δ: the extremum's kind is found at a small exact δ (δ → 0+) and carried over."""
+    kinds = _best(_at_delta(pieces, probe), sense)[1]
     sets, found = [], []
     for kind, i, extra in kinds:
         lo, hi, v = pieces[i]
@@ -197,20 +199,38 @@ def _symbolic_best(pieces, sense: int, probes):
         if kind == "end":
             at = lo if extra == "lo" else hi
         else:
-            at = _root_branch(sp.diff(v, x), extra, probes[-1])
+            at = _root_branch(sp.diff(v, x), extra, probe)
         found.append((sp.expand(v.subs(x, at)), at))
         sets.append(sp.FiniteSet(at))
-    value, at = found[0]
-    return Extremum(value, at, sp.Union(*sets))
+    value, at = min(found, key=lambda f: sp.N(f[1].subs(delta, probe), 30))
+    return Extremum(value, at, _union(sets))
+
+
+def _union(sets) -> sp.Set:
+    """Union that also joins intervals with symbolic endpoints meeting at a point (b - δ/2 .. b .. ℓ)."""
+    spans = [(s.start, s.end) for s in sets if isinstance(s, sp.Interval)]
+    changed = True
+    while changed:
+        changed = False
+        for i, j in ((i, j) for i in range(len(spans)) for j in range(len(spans)) if i != j):
+            if sp.expand(spans[i][1] - spans[j][0]) == 0:
+                spans[i] = (spans[i][0], spans[j][1])
+                del spans[j]
+                changed = True
+                break
+    points = [p for s in sets if isinstance(s, sp.FiniteSet) for p in s
+              if not any(sp.expand(p - lo) == 0 or sp.expand(p - hi) == 0 for lo, hi in spans)]
+    return sp.Union(*[sp.Interval(lo, hi) for lo, hi in spans], sp.FiniteSet(*points))
 
 
 def _root_branch(dv: sp.Expr, numeric_root, probe) -> sp.Expr:
     poly = sp.Poly(dv, x)
-    if poly.degree() > 4:
-        raise InputError("--delta", f"no closed form in delta: v' has degree {poly.degree()} on the piece "
-                         "holding the extremum; give delta as a number")
+    if poly.degree() > 2:
+        raise InputError("--delta", f"no closed form in delta offered: v' = 0 has degree {poly.degree()} on "
+                         "the piece holding the extremum (radicals only up to degree 2); give delta as a number")
     target = complex(sp.N(numeric_root, 30))
-    root = min(sp.roots(poly, multiple=True), key=lambda r: abs(complex(sp.N(r.subs(delta, probe), 30)) - target))
+    root = min(sp.roots(poly, multiple=True),
+               key=lambda r: abs(complex(sp.N(r.subs(delta, probe), 30)) - target))
     return sp.expand(root) if root.is_polynomial(delta) else root
 
 
@@ -267,22 +287,19 @@ def parse_solution(solution, argument: str = "--solution") -> sp.Expr:
 
 def _geometry(length, a, b, delta_value, bc, E):
     length, a, b = _rational(length, "--length"), _rational(a, "--a"), _rational(b, "--b")
-    if not 0 < a:
-        raise InputError("--a", f"must satisfy 0 < a, got {a}")
-    if not a < b:
-        raise InputError("--a", f"must satisfy a < b, got a = {a}, b = {b}")
-    if not b < length:
-        raise InputError("--b", f"must satisfy b < length, got b = {b}, length = {length}")
+    for ok, argument, rule in ((0 < a, "--a", f"must satisfy 0 < a, got {a}"),
+                               (a < b, "--a", f"must satisfy a < b, got a = {a}, b = {b}"),
+                               (b < length, "--b", f"must satisfy b < length, got b = {b}, length = {length}"),
+                               (bc in BCS, "--bc", f"must be one of {', '.join(BCS)}, got {bc!r}"),
+                               (_rational(E, "--E") > 0, "--E", f"must be positive, got {E}")):
+        if not ok:
+            raise InputError(argument, rule)
     if isinstance(delta_value, str) and delta_value.strip() == "delta" or delta_value == delta:
         d = delta
     else:
         d = _rational(delta_value, "--delta")
         if d <= 0:
             raise InputError("--delta", f"must be positive, got {d}")
-    if bc not in BCS:
-        raise InputError("--bc", f"must be one of {', '.join(BCS)}, got {bc!r}")
-    if _rational(E, "--E") <= 0:
-        raise InputError("--E", "must be positive")
     return length, a, b, d
 
 
@@ -305,6 +322,9 @@ def modeling_error(length, a, b, delta_value, solution, bc: str = "mixed", horiz
     elif horizon == "variable":
         profile = variable_profile(a, b, d)
         valid = f"delta <= {(b - a) / 2} (eq. 26: a + delta <= b - delta)" if d == delta else "exact"
+    elif isinstance(horizon, HorizonProfile):
+        profile = horizon
+        valid = f"delta <= {(b - a) / 2}" if d == delta else "exact"
     elif isinstance(horizon, str):
         raise InputError("--horizon", f"must be one of {', '.join(HORIZONS)} or a list of points, got {horizon!r}")
     else:
@@ -317,9 +337,13 @@ def modeling_error(length, a, b, delta_value, solution, bc: str = "mixed", horiz
     probes = ()
     if d == delta:
         cap = sp.Min(a, length - b) if horizon == "constant" else (b - a) / 2
-        probes = (cap / 64, cap / 1024)
-        maximum, minimum = _symbolic_best(pieces, 1, probes), _symbolic_best(pieces, -1, probes)
-        valid += f"; extremum branch chosen as delta -> 0+ (checked at delta = {', '.join(map(str, probes))})"
+        probes = (cap / 8, cap / 1024)
+        maximum, minimum = _symbolic_best(pieces, 1, probes[1]), _symbolic_best(pieces, -1, probes[1])
+        check = _at_delta(pieces, probes[0])
+        agree = all(_sign(e.value.subs(delta, probes[0]) - _best(check, s)[0].value) == 0
+                    for e, s in ((maximum, 1), (minimum, -1)))
+        valid += (f"; extremum branch chosen as delta -> 0+ (at delta = {probes[1]}), "
+                  f"{'confirmed' if agree else 'NOT the extremum'} at delta = {probes[0]}")
     else:
         (maximum, _), (minimum, _) = _best(pieces, 1), _best(pieces, -1)
     return ModelingError(length, a, b, d, bc, name or profile.name, u, source, pieces, v, maximum, minimum,
@@ -332,16 +356,25 @@ def discrete_prediction(length, a, b, delta_value, m: int, solution, bc: str = "
 
     The source c_k δ_v^(2k-2) becomes h^(2k-2) (A_k(δ_v/h) - A_k(1)): the trapezoidal PD stencil's
     modified equation minus that of the FD reference (:func:`symbolic.taylor.pd_stencil_coefficient`).
-    MDCM/MSCM use δ_v = δ, VHCM eq. (26) (node a + k h has horizon min(k, m) h). Interface rows
-    contribute O(δ³), so Δ_max = (this v_max) + O(δ³); for k = 2 the factor is 1 - 1/m².
+    MDCM/MSCM use δ_v = δ; VHCM eq. (26) sampled at the nodes (node a + k h has horizon min(k, m) h),
+    interpolated linearly with δ_v = h, i.e. no source, on [a, a + h] and [b - h, b] where the
+    three-point Laplacian (q = 1) equals the FD reference. Interface rows contribute O(δ³), so
+    Δ_max = (this v_max) + O(δ³); for k = 2 the factor is 1 - 1/m².
     """
     if method not in METHODS:
         raise InputError("--method", f"must be one of {', '.join(METHODS)}, got {method!r}")
     if not isinstance(m, int) or m < 1:
         raise InputError("--m", f"must be a positive integer, got {m!r}")
-    step = (delta if delta_value in (delta, "delta") else _rational(delta_value, "--delta")) / m
-    return modeling_error(length, a, b, delta_value, solution, bc, "variable" if method == "VHCM" else "constant",
-                          E, coefficient=lambda k, dv: discrete_source_coefficient(k, dv, step),
+    d = delta if delta_value in (delta, "delta") else _rational(delta_value, "--delta")
+    step, horizon = d / m, "constant"
+    if method == "VHCM":
+        a_, b_ = _rational(a, "--a"), _rational(b, "--b")
+        if d != delta and 2 * d > b_ - a_:
+            raise InputError("--delta", f"VHCM needs 2 delta <= b - a = {b_ - a_}")
+        nodes = ((a_, step), (a_ + step, step), (a_ + d, d), (b_ - d, d), (b_ - step, step), (b_, step))
+        horizon = HorizonProfile("variable", tuple(p for i, p in enumerate(nodes) if m > 1 or i in (0, 5)))
+    return modeling_error(length, a, b, delta_value, solution, bc, horizon, E,
+                          coefficient=lambda k, dv: discrete_source_coefficient(k, dv, step),
                           name=f"{method} m={m} (discrete prediction)")
 
 

@@ -158,7 +158,11 @@ def stress(reading: str, order: int, corrected: bool = False) -> Expansion:
 
 
 def _oriented_side(n: int, lo: sp.Expr, hi: sp.Expr, z_lo: sp.Expr, z_hi: sp.Expr) -> sp.Expr:
-    """∫_lo^hi (η^n - ζ^n)/|η - ζ| dη for ζ in (z_lo, z_hi); the side of each limit is fixed there."""
+    """∫_lo^hi (η^n - ζ^n)/|η - ζ| dη for ζ in (z_lo, z_hi); each limit stays on one side of ζ there.
+
+    sign(η - ζ) (Q(η) - Q(ζ)), Q an antiderivative of the divided difference, is an antiderivative
+    of the integrand that is continuous at η = ζ, so the oriented integral is exact.
+    """
     big_q = sp.integrate(_divided(n), _eta)
     mid = (z_lo + z_hi) / 2
 

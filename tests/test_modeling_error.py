@@ -58,7 +58,8 @@ def test_eq21_general_form_and_location():
     (_, _, v), = [p for p in solve_two_point(_constant_source(lam * delta ** 2 / 24), l_, "dirichlet") if p[0] == a_]
     xs = b_ - (b_ ** 2 - a_ ** 2) / (2 * l_)
     assert sp.expand(sp.diff(v, x).subs(x, xs)) == 0
-    printed = lam * delta ** 2 / 48 * (b_ ** 2 - a_ ** 2) * (4 * l_ ** 2 - 4 * b_ * l_ + b_ ** 2 - a_ ** 2) / (4 * l_ ** 2)
+    printed = (lam * delta ** 2 / 48 * (b_ ** 2 - a_ ** 2) * (4 * l_ ** 2 - 4 * b_ * l_ + b_ ** 2 - a_ ** 2)
+               / (4 * l_ ** 2))
     assert sp.expand(v.subs(x, xs) - printed) == 0
 
 
@@ -255,10 +256,15 @@ def configurations(draw):
     ia = draw(st.integers(2, 14))
     ib = draw(st.integers(ia + 3, 22))
     a, b = length * ia / 24, length * ib / 24
-    horizon = draw(st.sampled_from(["constant", "variable"]))
+    horizon = draw(st.sampled_from(["constant", "variable", "profile"]))
     cap = min(a, length - b) if horizon == "constant" else (b - a) / 2
     d = cap * Fraction(draw(st.integers(1, 20)), 20)
-    coeffs = [draw(st.integers(-5, 5).filter(bool))] + [draw(st.integers(-5, 5)) for _ in range(draw(st.integers(4, 6)))]
+    if horizon == "profile":
+        k = draw(st.integers(1, 4))
+        xs = [a + (b - a) * j / k for j in range(k + 1)]
+        horizon = [(p, min(p, length - p) * Fraction(draw(st.integers(0, 20)), 20)) for p in xs]
+    degree = draw(st.integers(4, 6))
+    coeffs = [draw(st.integers(-5, 5).filter(bool))] + [draw(st.integers(-5, 5)) for _ in range(degree)]
     return length, a, b, d, horizon, coeffs, draw(st.sampled_from(["mixed", "dirichlet"]))
 
 
@@ -270,6 +276,8 @@ def test_closed_form_matches_numerical_route(config):
     me = modeling_error(length, a, b, d, solution, bc, horizon)
     if horizon == "constant":
         nodes = [(a, d), (b, d)]
+    elif not isinstance(horizon, str):
+        nodes = horizon
     else:
         nodes = [(Fraction(str(p)), Fraction(str(q))) for p, q in variable_profile(R(a), R(b), R(d)).nodes]
     numeric = _numeric_route(length, a, b, nodes, coeffs, bc)
