@@ -22,14 +22,17 @@ The stable path (:func:`stable_delta`) never subtracts two large solutions:
 2. The coupled solution is written ``U = P u_F + D``, where ``P`` copies ``u_F`` onto every
    copy of the displacement (the overlaps hold two copies, eq. 32). ``D`` solves
    ``A D = b − A P u_F``; that residual is small (it vanishes on every finite-difference row and on
-   the displacement-matching rows, and is ``E (pd − d2) u_F = O(δ²)`` on the peridynamic rows), and
+   the displacement-matching rows, is ``E (pd − d2) u_F = O(δ²)`` on the peridynamic rows and
+   O(h³) on the stress-matching rows), and
    it is computed in double-double, so its relative accuracy survives the cancellation. ``D`` is
    refined the same way, and ``Δ = to_grid(D)`` exactly, because ``to_grid(P u_F) = u_F``.
 
 The error of Δ is then of the order eps·|Δ| plus the effect of rounding the data f_b(x_k), which
 is common to both models and enters Δ only through (S_CM − S_FDM) δf = O(eps·(δ² + h²)·|f|).
-Refinement converges while eps·cond(A) ≪ 1 (cond ≲ 1e13 here); :class:`Refinement` records the
-history and ``converged`` so a caller can fall back to exact or mpmath arithmetic.
+Refinement converges while eps times the row-equilibrated (Skeel) condition number is ≪ 1, not
+the raw 2-norm one: MDCM at δ = 1/2048, m = 8 has cond₂ = 2.7e15 but 3.6e9 after equilibration,
+and converges in 5 + 6 steps. :class:`Refinement` records the history and ``converged`` so a
+caller can fall back to exact or mpmath arithmetic.
 
 Main entry points: :func:`delta` (naive), :func:`stable_delta`, :func:`refine`, :func:`dd_matrix`.
 """
@@ -42,6 +45,8 @@ import numpy as np
 import scipy.linalg.lapack as lapack
 
 DELTA_METHODS = ("stable", "naive")
+# The correction D only needs its own float digits: stop at 2^-70 |D| (u_FDM goes to 2^-100 |u|).
+CORRECTION_TOL = 2.0 ** -70
 
 
 def delta(u_cm: np.ndarray, u_fdm: np.ndarray) -> np.ndarray:
@@ -49,13 +54,23 @@ def delta(u_cm: np.ndarray, u_fdm: np.ndarray) -> np.ndarray:
     return u_cm - u_fdm
 
 
+PLATEAU_TOLERANCE = 1e-12
+
+
 def signed_max(values: np.ndarray) -> tuple[object, int]:
-    """(max value, first index attaining it)."""
+    """(max value, first index attaining it).
+
+    For floats, "attaining" allows a relative round-off of PLATEAU_TOLERANCE · max |Δ|: on a
+    plateau (Δ constant on [b, ℓ] with a Neumann end, eq. 18) the first node of the plateau is
+    reported, as in exact arithmetic, not whichever node round-off happens to favour. Near a
+    smooth maximum, neighbouring nodes differ by O(h²) relative, far more than this tolerance.
+    """
     if values.dtype == object:
         best = max(range(len(values)), key=lambda i: (values[i], -i))
         return values[best], best
-    i = int(np.argmax(values))
-    return values[i], i
+    top = float(np.max(values))
+    tol = PLATEAU_TOLERANCE * float(np.max(np.abs(values)))
+    return top, int(np.argmax(values >= top - tol))
 
 
 def max_abs(values: np.ndarray):
@@ -127,21 +142,32 @@ class DDBanded:
     lo: np.ndarray
     lower: int
     upper: int
+    _split: tuple | None = field(default=None, repr=False)
 
     @property
     def size(self) -> int:
         return self.hi.shape[1]
 
     def matvec(self, xh: np.ndarray, xl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """A · (xh + xl) in double-double, vectorised along each diagonal."""
+        """A · (xh + xl) in double-double, vectorised along each diagonal (Dekker's product with the
+        splits of x and of the band computed once)."""
         n = self.size
+        if self._split is None:
+            self._split = _split(self.hi)
+        sh, sl = self._split
+        xsh, xsl = _split(xh)
         acc_h, acc_l = np.zeros(n), np.zeros(n)
         for d in range(self.lower + self.upper + 1):
             shift = d - self.upper
             j0, j1 = max(0, -shift), min(n, n - shift)
             if j0 >= j1 or not self.hi[d, j0:j1].any():
                 continue
-            ph, pl = dd_mul(self.hi[d, j0:j1], self.lo[d, j0:j1], xh[j0:j1], xl[j0:j1])
+            cols = slice(j0, j1)
+            a, b = self.hi[d, cols], xh[cols]
+            p = a * b
+            ah, al, bh, bl = sh[d, cols], sl[d, cols], xsh[cols], xsl[cols]
+            e = ((ah * bh - p) + ah * bl + al * bh) + al * bl + (a * xl[cols] + self.lo[d, cols] * b)
+            ph, pl = _quick_two_sum(p, e)
             rows = slice(j0 + shift, j1 + shift)
             acc_h[rows], acc_l[rows] = dd_add(acc_h[rows], acc_l[rows], ph, pl)
         return acc_h, acc_l
@@ -239,8 +265,9 @@ def refine(lu: BandedLU, A: DDBanded, b: tuple, offset: tuple | None = None,
     """Solve A (offset + x) = b for x by iterative refinement with double-double residuals.
 
     Stops when max|correction| ≤ tol · max|x| (double-double accuracy), or when a correction no
-    longer shrinks by half (stagnation: eps·cond(A) too large, ``converged`` = False unless the
-    correction is already below 1e-24 · max|x|).
+    longer shrinks by half (stagnation: eps·cond(A) too large; ``converged`` is then True only if
+    the correction is already below 2^-60 · max|x|, i.e. x is still far more accurate than a
+    float64 solve).
     """
     rh, rl = b
     if offset is not None:
@@ -262,7 +289,7 @@ def refine(lu: BandedLU, A: DDBanded, b: tuple, offset: tuple | None = None,
             result.converged = True
             break
         if size > 0.5 * previous:
-            result.converged = size <= 1e-24 * scale
+            result.converged = size <= 2.0 ** -60 * scale
             break
         previous = size
         ah, al = A.matvec(xh, xl)
@@ -272,11 +299,11 @@ def refine(lu: BandedLU, A: DDBanded, b: tuple, offset: tuple | None = None,
 
 
 def refined_solve(kernel, n1: int, nd: int, n2: int, h, E, K, ab_float: np.ndarray,
-                  b: tuple, offset: tuple | None = None) -> Refinement:
+                  b: tuple, offset: tuple | None = None, tol: float = 2.0 ** -100) -> Refinement:
     """Assemble the double-double matrix, factor the float one, refine (see :func:`refine`)."""
     A = dd_matrix(kernel, n1, nd, n2, h, E, K)
     lu = BandedLU(ab_float, A.lower, A.upper)
-    return refine(lu, A, b, offset)
+    return refine(lu, A, b, offset, tol=tol)
 
 
 def stable_delta(kernel, sizes: tuple[int, int, int], h, E, K, ab_float: np.ndarray, b: tuple,
@@ -288,7 +315,7 @@ def stable_delta(kernel, sizes: tuple[int, int, int], h, E, K, ab_float: np.ndar
     """
     nodes = copy_nodes(kernel, *sizes)
     offset = (u_fdm[0][nodes], u_fdm[1][nodes])
-    ref = refined_solve(kernel, *sizes, h, E, K, ab_float, b, offset)
+    ref = refined_solve(kernel, *sizes, h, E, K, ab_float, b, offset, tol=CORRECTION_TOL)
     gh = kernel.to_grid(*sizes, ref.hi)
     gl = kernel.to_grid(*sizes, ref.lo)
     return gh + gl, ref

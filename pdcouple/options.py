@@ -12,7 +12,7 @@ from symbolic.errors import InputError
 from symbolic.layouts import BCS, METHODS, VARIANTS
 from symbolic.numbers import parse_int, parse_positive, parse_rational, split_list
 
-from .cases import parse_arithmetic
+from .cases import DELTA_METHODS, parse_arithmetic
 
 
 def _choices(name: str, allowed: tuple[str, ...]):
@@ -73,4 +73,6 @@ SOLVE_OPTIONS = (
     Option("--E", "modulus of elasticity", "1", lambda t: parse_positive(t, "--E")),
     Option("--variant", "MSCM discretization: text or published", "text", _one_of("--variant", VARIANTS)),
     Option("--arithmetic", "float64, exact or mpmath:DIGITS", "float64", parse_arithmetic),
+    Option("--delta-method", "float64 Δ: stable (correction solve with refinement) or naive (subtract two solves)",
+           "stable", _one_of("--delta-method", DELTA_METHODS)),
 )

@@ -21,7 +21,8 @@ def _exact_str(value) -> str:
 
 
 def parse_solve_args(args) -> tuple[list[Case], dict]:
-    raw = {opt.name.lstrip("-"): opt.parse(getattr(args, opt.name.lstrip("-"))) for opt in SOLVE_OPTIONS}
+    raw = {opt.name.lstrip("-").replace("-", "_"): opt.parse(getattr(args, opt.name.lstrip("-").replace("-", "_")))
+           for opt in SOLVE_OPTIONS}
     arithmetic, dps = raw["arithmetic"]
     man = manufactured_solution(raw["solution"], raw["E"])
     if arithmetic == "exact":
@@ -31,15 +32,18 @@ def parse_solve_args(args) -> tuple[list[Case], dict]:
         for m in raw["m"]:
             for method in raw["method"]:
                 case = Case(method, raw["bc"], raw["length"], raw["a"], raw["b"], delta, m, raw["solution"], raw["E"],
-                            raw["variant"], arithmetic, dps or 50)
+                            raw["variant"], arithmetic, dps or 50, delta_method=raw["delta_method"])
                 grid_sizes(case)
                 cases.append(case)
     return cases, raw
 
 
 def modeling_error_fields(case: Case, delta_max: float) -> dict:
-    """v_max of the matching horizon profile and E_r = |Δ_max − v_max| / |v_max| (eq. 67)."""
-    if case.method == "FDM":
+    """v_max of the matching horizon profile and E_r = |Δ_max − v_max| / |v_max| (eq. 67).
+
+    The closed form needs a polynomial solution; for others (and FDM) both fields are null.
+    """
+    if case.method == "FDM" or not manufactured_solution(case.solution, case.E).is_polynomial:
         return {"v_max": None, "relative_error": None}
     from symbolic.modeling_error import modeling_error
     err = modeling_error(case.length, case.a, case.b, case.delta, case.solution, case.bc,
@@ -66,6 +70,11 @@ def result_record(result, with_vmax: bool = True) -> dict:
         "timings": {k: result.timings[k] for k in ("assemble", "solve", "total")}
                    | {k: v for k, v in result.timings.items() if k not in ("assemble", "solve", "total")},
     }
+    if result.refinement is not None:
+        record["delta_method"] = case.delta_method
+        record["refinement_converged"] = bool(result.refinement.get("converged", False))
+    elif case.arithmetic == "float64":
+        record["delta_method"] = case.delta_method
     if exact:
         record["delta_max_exact"] = _exact_str(result.delta_max)
         record["max_error_vs_solution_exact"] = _exact_str(result.max_error)

@@ -29,6 +29,7 @@ SYMBOLS = {"x": x, "delta": delta}
 MAX_LENGTH = 2000
 MAX_DEPTH = 60
 MAX_EXPONENT = 64
+MAX_DIGITS = 400
 
 _TOKEN = re.compile(r"\s*(?:(?P<num>(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?)|(?P<name>[A-Za-z_]\w*)|(?P<op>\*\*|[-+*/^(),]))")
 
@@ -119,15 +120,23 @@ class _Parser:
                 self.fail(f"exponent {exponent} outside [-{MAX_EXPONENT}, {MAX_EXPONENT}]")
             if not exponent.is_number:
                 self.fail("only numeric exponents are allowed")
-            if base == 0 and exponent.is_number and exponent <= 0:
+            if base == 0 and exponent <= 0:
                 self.fail("division by zero")
+            if base.is_Rational and base != 0:
+                digits = abs(exponent) * max(sp.log(abs(base.p), 10), sp.log(base.q, 10))
+                if digits > MAX_DIGITS:
+                    self.fail(f"number too large (more than {MAX_DIGITS} digits)")
             return base ** exponent
         return base
 
     def atom(self):
         kind, value = self.take()
         if kind == "num":
-            return sp.Rational(Fraction(value).numerator, Fraction(value).denominator)
+            mantissa, _, exp = value.lower().partition("e")
+            if exp and abs(int(exp)) > MAX_DIGITS:
+                self.fail(f"number {value!r} too large (more than {MAX_DIGITS} digits)")
+            number = Fraction(value)
+            return sp.Rational(number.numerator, number.denominator)
         if kind == "name":
             if value in FUNCTIONS:
                 self.take("(")

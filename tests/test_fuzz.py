@@ -5,9 +5,9 @@ on stderr and exit 2 — never a traceback. Grids stay small: the size guard is 
 ``PDCOUPLE_MAX_UNKNOWNS`` so that a fuzzed δ cannot start a long solve, and m is drawn from values
 whose kernels are shipped (m ≤ 8) or that the option table refuses (m > 4096): generating a kernel
 for 8 < m ≤ 4096 is slow, not unsafe, and is covered by test_hard_cases.
-Known gap (symbolic/expressions.py): power towers of literals such as
-``(((10**64)**64)**64)**64`` are evaluated by sympy before any size check and hang; see
-:func:`test_power_tower_is_refused_quickly` (xfail, run in a subprocess with a timeout).
+Power towers of literals such as ``(((10**64)**64)**64)**64`` are refused by the parser before
+sympy evaluates them (:func:`test_power_tower_is_refused_quickly`, run in a subprocess with a
+timeout).
 """
 from __future__ import annotations
 
@@ -189,16 +189,16 @@ def test_hostile_expressions_never_reach_python(text, monkeypatch):
             parse_expression(text)
 
 
-@pytest.mark.xfail(reason="symbolic/expressions.py evaluates literal power towers before bounding them",
-                   strict=False)
 def test_power_tower_is_refused_quickly():
     code = ("from symbolic.expressions import parse_expression\n"
             "from symbolic.errors import InputError\n"
-            "try:\n    parse_expression('(((10**64)**64)**64)**64')\nexcept InputError:\n    pass\n")
+            "for text in ('(((10**64)**64)**64)**64', '((10**64)**64)**64', '1e99999*x'):\n"
+            "    try:\n        parse_expression(text)\n    except InputError:\n        pass\n"
+            "    else:\n        raise SystemExit(text + ' accepted')\n")
     try:
-        done = subprocess.run([sys.executable, "-c", code], timeout=5, capture_output=True)
+        done = subprocess.run([sys.executable, "-c", code], timeout=2, capture_output=True)
     except subprocess.TimeoutExpired:
-        pytest.fail("parse_expression did not return within 5 s")
+        pytest.fail("parse_expression did not return within 2 s")
     assert done.returncode == 0, done.stderr.decode()[-300:]
 
 

@@ -47,14 +47,20 @@ def _refusal(case) -> InputError:
 
 @pytest.mark.parametrize("method,variant", VARIANTS)
 @pytest.mark.parametrize("bc", BCS)
-def test_overlaps_touching_the_ends_solve_exactly_or_are_refused_clearly(method, variant, bc):
-    """a = δ and b = ℓ − δ: either the cubic is reproduced exactly, or one rule is named."""
+@pytest.mark.parametrize("m", [2, 4])
+def test_overlaps_touching_the_ends_solve_exactly_or_are_refused_clearly(method, variant, bc, m):
+    """a = δ and b = ℓ − δ: either the cubic is reproduced exactly and the float Δ of the quartic
+    matches the exact one, or one rule is named (m = 2: the one-sided stress windows need a ≥ 3h)."""
     delta = Fraction(1, 8)
-    case = paper_case(method, bc, delta, 2, variant, a=delta, b=3 - delta, solution=CUBIC)
+    case = paper_case(method, bc, delta, m, variant, a=delta, b=3 - delta, solution=CUBIC)
     if _accepts(case):
         result = run_case(replace(case, arithmetic="exact"))
         assert result.max_error == 0 and all(v == 0 for v in result.delta)
+        quartic = paper_case(method, bc, delta, m, variant, a=delta, b=3 - delta)
+        exact = run_case(replace(quartic, arithmetic="exact")).delta
+        assert _max_rel(run_case(quartic).delta, exact) <= 1e-8
     else:
+        assert m == 2
         error = _refusal(case)
         assert error.argument in ("--a", "--b")
         assert "needs" in error.rule and ("δ" in error.rule or "h" in error.rule)

@@ -235,7 +235,7 @@ def _numeric_route(length, a, b, nodes, coeffs, bc):
 
     def source(t):
         d = horizon(t)
-        if not d:
+        if d <= mp.mpf(10) ** (5 - mp.mp.dps) * (1 + abs(t)):   # horizon → 0 at a, b: the source is O(d²)
             return mp.mpf(0)
         ut = mp.polyval(c, t)
         bond = lambda y: 2 / d ** 2 * (mp.polyval(c, y) - ut) / abs(y - t)  # noqa: E731

@@ -216,3 +216,11 @@ def test_unknown_delta_method_is_refused():
     from symbolic.errors import InputError
     with pytest.raises(InputError, match="delta-method"):
         grid_sizes(replace(paper_case("MDCM", "mixed", Fraction(1, 8), 2), delta_method="fast"))
+
+
+def test_stable_path_does_not_import_sympy():
+    import subprocess
+    import sys
+    code = "import sys, numeric.delta; assert 'sympy' not in sys.modules, 'sympy imported'"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
