@@ -35,22 +35,18 @@ def _one_of(name: str, allowed: tuple[str, ...]):
     return parse
 
 
-def _rational_list(name: str):
+def _list(name: str, parse_item):
+    """A comma-separated list (or a sequence), each item parsed by ``parse_item(item, name)``."""
     def parse(text):
         items = split_list(text) if isinstance(text, str) else list(text)
         if not items:
             raise InputError(name, "needs at least one value")
-        return [parse_positive(item, name) for item in items]
+        return [parse_item(item, name) for item in items]
     return parse
 
 
-def _int_list(name: str):
-    def parse(text):
-        items = split_list(text) if isinstance(text, str) else list(text)
-        if not items:
-            raise InputError(name, "needs at least one value")
-        return [parse_int(item, name, minimum=1, maximum=4096) for item in items]
-    return parse
+def _ratio(item, name):
+    return parse_int(item, name, minimum=1, maximum=4096)
 
 
 @dataclass(frozen=True)
@@ -68,8 +64,8 @@ SOLVE_OPTIONS = (
     Option("--length", "bar length ℓ (exact rational)", "3", lambda t: parse_positive(t, "--length")),
     Option("--a", "left interface a", "1", lambda t: parse_rational(t, "--a")),
     Option("--b", "right interface b", "2", lambda t: parse_rational(t, "--b")),
-    Option("--delta", "comma-separated horizons δ, e.g. 1/8,1/16", "1/8", _rational_list("--delta")),
-    Option("--m", "comma-separated ratios m = δ/h", "2", _int_list("--m")),
+    Option("--delta", "comma-separated horizons δ, e.g. 1/8,1/16", "1/8", _list("--delta", parse_positive)),
+    Option("--m", "comma-separated ratios m = δ/h", "2", _list("--m", _ratio)),
     Option("--E", "modulus of elasticity", "1", lambda t: parse_positive(t, "--E")),
     Option("--variant", "MSCM discretization: text or published", "text", _one_of("--variant", VARIANTS)),
     Option("--arithmetic", "float64, exact or mpmath:DIGITS", "float64", parse_arithmetic),
