@@ -70,6 +70,7 @@ def run_child(script: Path, args: list[str], timeout: float | None = None) -> di
     record = json.loads(lines[-1])
     record.setdefault("status", "ok")
     record["child_wall_s"] = wall
+    record["load_avg_1m"] = os.getloadavg()[0]     # other work on the machine inflates timings
     return record
 
 

@@ -1,8 +1,14 @@
 """Solve banded systems: float64 (LAPACK gbsv), exact rationals, and mpmath at a chosen precision.
 
-* float64: ``scipy.linalg.solve_banded``: O(N (l + u) l) time, O(N (2l + u)) memory.
+* float64: :func:`solve_banded_segmented`: the tridiagonal runs of rows (the finite-difference
+  regions) are factored with LAPACK gttrf/gttrs and condensed onto the banded core (the
+  peridynamic region and interface rows), which LAPACK gbsv solves with partial pivoting:
+  O(N_chain + N_core l (l + u)) time, O(N_core (2l + u + 1)) memory beyond ``ab``.
+  Small systems use ``scipy.linalg.solve_banded`` directly. See docs/performance.md.
 * exact: banded Gaussian elimination with row interchanges over python-flint's ``fmpq`` when it is
-  installed, over ``fractions.Fraction`` otherwise. Same algorithm, exact result.
+  installed, over ``fractions.Fraction`` otherwise, eliminating from both ends of the peridynamic
+  region (:func:`eliminate` with ``split``) to halve the growth of the rationals. Same
+  algorithm, exact result.
 * mpmath: the same elimination over ``mpmath.mpf`` with partial pivoting at ``dps`` digits.
 
 Main entry point: :func:`solve` (dispatches on the system's arithmetic).
@@ -38,18 +44,10 @@ def banded_rows(ab: np.ndarray, lower: int, upper: int) -> list[dict[int, object
     return rows
 
 
-def eliminate(rows: list[dict], rhs: list, lower: int, pivot_key=None) -> list:
-    """Gaussian elimination with row interchanges on sparse rows of a banded matrix.
-
-    Entries left of the diagonal that were never stored as nonzero (exact zeros) are ignored.
-
-    ``pivot_key`` picks among the candidate rows j..j+lower the one maximising it (partial
-    pivoting, for inexact numbers); with None the first nonzero is taken (exact numbers).
-    """
+def _forward(rows: list[dict], rhs: list, lower: int, stop: int, pivot_key=None) -> None:
+    """Gaussian elimination of columns 0 .. stop-1 in place (row interchanges within the band)."""
     n = len(rows)
-    rows = [dict(r) for r in rows]
-    rhs = list(rhs)
-    for j in range(n):
+    for j in range(stop):
         candidates = [i for i in range(j, min(n, j + lower + 1)) if rows[i].get(j, 0) != 0]
         if not candidates:
             raise np.linalg.LinAlgError(f"singular matrix: no pivot in column {j}")
@@ -69,15 +67,61 @@ def eliminate(rows: list[dict], rhs: list, lower: int, pivot_key=None) -> list:
                 if col > j:
                     target[col] = target.get(col, 0) - factor * value
             rhs[i] = rhs[i] - factor * pr
-    out = [None] * n
-    for j in range(n - 1, -1, -1):
+
+
+def _back(rows: list[dict], rhs: list, stop: int, out: list) -> None:
+    """Back substitution for rows stop-1 .. 0 of an upper-triangular part; fills ``out``."""
+    for j in range(stop - 1, -1, -1):
         row = rows[j]
         acc = rhs[j]
         for col, value in row.items():
             if col > j:
                 acc = acc - value * out[col]
         out[j] = acc / row[j]
+
+
+def eliminate(rows: list[dict], rhs: list, lower: int, pivot_key=None, split: int | None = None) -> list:
+    """Gaussian elimination with row interchanges on sparse rows of a banded matrix.
+
+    Entries left of the diagonal that were never stored as nonzero (exact zeros) are ignored.
+
+    ``pivot_key`` picks among the candidate rows j..j+lower the one maximising it (partial
+    pivoting, for inexact numbers); with None the first nonzero is taken (exact numbers).
+
+    ``split`` = k eliminates from both ends: columns 0..k-1 top-down, then the remaining block
+    (rows and columns k..n-1, reversed, still banded) bottom-up, and meets at k. In rationals the
+    entries grow with the number of elimination steps across the peridynamic region (the pivots
+    are ratios of leading minors), and the cost of an operation with them, so splitting that
+    region in the middle roughly halves the exact solve. The result is the same exact solution.
+    """
+    n = len(rows)
+    rows = [dict(r) for r in rows]
+    rhs = list(rhs)
+    out = [None] * n
+    if split is None or not 0 < split < n - 1:
+        _forward(rows, rhs, lower, n, pivot_key)
+        _back(rows, rhs, n, out)
+        return out
+    _forward(rows, rhs, lower, split, pivot_key)
+    # The rest: rows split..n-1 now hold only columns ≥ split. Reverse rows and columns; row
+    # interchanges above may have brought fill up to lower + upper, hence the wider window.
+    last = n - 1
+    tail = [{last - c: v for c, v in rows[i].items()} for i in range(last, split - 1, -1)]
+    tail_rhs = [rhs[i] for i in range(last, split - 1, -1)]
+    width = max((max(r) - min(r) for r in tail if r), default=0)
+    tail_x = eliminate(tail, tail_rhs, width, pivot_key)
+    for k, value in enumerate(tail_x):
+        out[last - k] = value
+    _back(rows, rhs, split, out)
     return out
+
+
+def exact_split(ab: np.ndarray, lower: int, upper: int) -> int | None:
+    """Where to meet when eliminating from both ends: the middle of the rows wider than tridiagonal."""
+    wide = np.flatnonzero(~narrow_rows(ab, lower, upper))
+    if wide.size < 4:
+        return None
+    return int(wide[wide.size // 2])
 
 
 # Below this many unknowns one LAPACK gbsv call beats the bookkeeping of the segmented solve.
@@ -113,105 +157,131 @@ def _chains(narrow: np.ndarray) -> list[tuple[int, int]]:
     return [(int(s), int(t)) for s, t in zip(edges[::2], edges[1::2]) if t - s >= SEGMENT_MIN_CHAIN]
 
 
-def _gbsv(ab: np.ndarray, lower: int, upper: int, b: np.ndarray, copy: bool = True) -> np.ndarray:
-    """LAPACK gbsv on the solve_banded layout, or on the padded Fortran layout when copy=False."""
-    if copy:
-        work = np.zeros((2 * lower + upper + 1, ab.shape[1]), order="F")
-        work[lower:] = ab
-    else:
-        work = ab
-    gbsv, = scipy.linalg.get_lapack_funcs(("gbsv",), (work,))
-    _, _, x, info = gbsv(lower, upper, work, b, overwrite_ab=True, overwrite_b=True)
-    if info > 0:
-        raise np.linalg.LinAlgError(f"singular matrix: zero pivot in column {info - 1}")
-    if info < 0:
-        raise ValueError(f"illegal argument {-info} to gbsv")
-    return x
-
-
-def solve_banded_segmented(ab: np.ndarray, lower: int, upper: int, b: np.ndarray) -> np.ndarray:
-    """Solve A x = b, A in the solve_banded layout, splitting off the tridiagonal runs of rows.
+class SegmentedLU:
+    """Factors of a banded float64 matrix split into tridiagonal runs and a banded core.
 
     The coupled systems are banded with the full width l + u only near the interfaces; the
     finite-difference regions are tridiagonal. Each maximal run C = [s, t) of tridiagonal rows is
-    factored on its own (LAPACK gttrf/gttrs; it touches the rest only through columns s - 1 and
-    t), and its Schur complement (block Gaussian elimination) is added to the banded "core" of
-    the remaining rows, which keeps the core's band (l, u): only rows within l (u) of the run
-    touch its columns. The core, about a third of the unknowns for the paper's geometry, goes
-    to LAPACK gbsv with partial pivoting. Time O(N_chain + N_core l (l + u)), memory
-    O(N_core (2l + u + 1)) on top of ``ab``, which is not modified. Falls back to one gbsv call
-    when there is no long run or a run is singular.
+    factored on its own (LAPACK gttrf; it touches the rest only through columns s - 1 and t), and
+    its Schur complement (block Gaussian elimination) is added to the banded "core" of the
+    remaining rows, which keeps the core's band (l, u): only rows within l (u) of the run touch
+    its columns. The core, about a third of the unknowns for the paper's geometry, is factored
+    by LAPACK gbtrf with partial pivoting. Factoring costs O(N_chain + N_core l (l + u)); each
+    :meth:`solve` O(N_chain + N_core (2l + u)). Memory O(N_core (2l + u + 1) + 7 N_chain) on top
+    of ``ab``, which is not modified. Without a long run (or when a run is singular) the whole
+    band is factored by gbtrf. Factor once, solve many (iterative refinement).
     """
-    n = ab.shape[1]
+
+    def __init__(self, ab: np.ndarray, lower: int, upper: int):
+        n = ab.shape[1]
+        self.n, self.lower, self.upper = n, lower, upper
+        chains = _chains(narrow_rows(ab, lower, upper)) if max(lower, upper) < SEGMENT_MIN_CHAIN else []
+        self.runs = []
+        if chains:
+            try:
+                self._factor_segmented(ab, chains)
+                return
+            except np.linalg.LinAlgError:
+                self.runs = []                  # a singular run (or no core): factor the whole band
+        self.core = np.arange(n)
+        work = np.zeros((2 * lower + upper + 1, n), order="F")
+        work[lower:] = ab
+        self._factor_core(work)
+
+    def _factor_core(self, work: np.ndarray) -> None:
+        gbtrf, = scipy.linalg.get_lapack_funcs(("gbtrf",), (work,))
+        self.lu, self.piv, info = gbtrf(work, self.lower, self.upper, overwrite_ab=True)
+        if info > 0:
+            raise np.linalg.LinAlgError(f"singular matrix: zero pivot in column {info - 1}")
+
+    def _factor_segmented(self, ab: np.ndarray, chains) -> None:
+        n, lower, upper = self.n, self.lower, self.upper
+        in_core = np.ones(n, dtype=bool)
+        for s, t in chains:
+            in_core[s:t] = False
+        core = np.flatnonzero(in_core)
+        if core.size == 0:                   # nothing wider than tridiagonal: factor the band whole
+            raise np.linalg.LinAlgError("no banded core")
+        pos = np.full(n, -1, dtype=np.int64)
+        pos[core] = np.arange(core.size)
+        # The core in the padded gbtrf layout: work[l + u + pi - pj, pj] = A[core[pi], core[pj]].
+        # Core intervals are separated by runs longer than the band, so no entry couples two of
+        # them and each copies as one block; entries whose row lies outside it are cleared.
+        work = np.zeros((2 * lower + upper + 1, core.size), order="F")
+        edges = np.flatnonzero(np.diff(np.concatenate(([0], in_core.view(np.int8), [0]))))
+        for c0, c1 in zip(edges[::2], edges[1::2]):
+            block = work[lower:, pos[c0]:pos[c0] + c1 - c0]
+            block[:] = ab[:, c0:c1]
+            for d in range(lower + upper + 1):
+                offset = upper - d                  # row = column - offset
+                if offset > 0:
+                    block[d, :min(offset, c1 - c0)] = 0.0
+                elif offset < 0:
+                    block[d, max(0, c1 - c0 + offset):] = 0.0
+        gttrf, gttrs = scipy.linalg.get_lapack_funcs(("gttrf", "gttrs"), (work,))
+        for s, t in chains:
+            dl, dd, du = (_diagonal(ab, upper, o, s + (o < 0), t - (o > 0)) for o in (-1, 0, 1))
+            factors = gttrf(dl, dd, du)
+            if factors[-1] != 0:
+                raise np.linalg.LinAlgError(f"singular tridiagonal run {s}..{t - 1}")
+            factors = factors[:-1]
+            # The run's couplings A[s, s - 1] e_0 and A[t - 1, t] e_last to the core columns s - 1
+            # and t (absent at the ends of the matrix), solved once: Z = A_CC⁻¹ [couplings].
+            links = [col for col in (s - 1, t) if 0 <= col < n]
+            rhs = np.zeros((t - s, max(1, len(links))), order="F")
+            for c, col in enumerate(links):
+                if col < s:
+                    rhs[0, c] = _diagonal(ab, upper, -1, s, s + 1)[0]
+                else:
+                    rhs[-1, c] = _diagonal(ab, upper, 1, t - 1, t)[0]
+            Z, _ = gttrs(*factors, rhs)
+            # Core rows that touch the run, and the run's columns they touch (A_re).
+            rows = np.concatenate((np.arange(max(0, s - upper), s), np.arange(t, min(n, t + lower))))
+            rows = rows[in_core[rows]]
+            edge = np.unique(np.concatenate((np.arange(s, min(t, s + upper)), np.arange(max(s, t - lower), t))))
+            off = edge[None, :] - rows[:, None]                       # column − row
+            inside = (off >= -lower) & (off <= upper)
+            A_re = np.where(inside, ab[np.clip(upper - off, 0, lower + upper), edge[None, :]], 0.0)
+            corr = A_re @ Z[edge - s]                                 # rows × links
+            for c, col in enumerate(links):
+                work[lower + upper + pos[rows] - pos[col], pos[col]] -= corr[:, c]
+            self.runs.append((s, t, factors, Z, links, pos[rows], edge - s, A_re))
+        self.core = core
+        self._factor_core(work)
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        b = np.asarray(b, dtype=float)
+        gttrs, gbtrs = scipy.linalg.get_lapack_funcs(("gttrs", "gbtrs"), (self.lu,))
+        bc = b[self.core].copy()
+        partial = []
+        for s, t, factors, Z, links, prow, redge, A_re in self.runs:
+            y, _ = gttrs(*factors, b[s:t])
+            bc[prow] -= A_re @ y[redge]
+            partial.append(y)
+        xc, info = gbtrs(self.lu, self.lower, self.upper, bc, self.piv)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"gbtrs failed with info = {info}")
+        if not self.runs:
+            return xc
+        x = np.empty(self.n)
+        x[self.core] = xc
+        for (s, t, factors, Z, links, prow, redge, A_re), y in zip(self.runs, partial):
+            for c, col in enumerate(links):
+                y -= Z[:, c] * x[col]
+            x[s:t] = y
+        return x
+
+
+def solve_banded_segmented(ab: np.ndarray, lower: int, upper: int, b: np.ndarray) -> np.ndarray:
+    """Solve A x = b, A in the solve_banded layout, with :class:`SegmentedLU`.
+
+    Small systems (< SEGMENT_MIN_SIZE unknowns), tridiagonal ones (scipy calls gtsv) and several
+    right-hand sides go to ``scipy.linalg.solve_banded`` directly. ``ab`` is not modified.
+    """
     b = np.asarray(b, dtype=float)
-    if n < SEGMENT_MIN_SIZE or b.ndim != 1 or max(lower, upper) <= 1 or max(lower, upper) >= SEGMENT_MIN_CHAIN:
-        # small, tridiagonal (scipy calls gtsv) or too wide a band to split
+    if ab.shape[1] < SEGMENT_MIN_SIZE or b.ndim != 1 or max(lower, upper) <= 1:
         return scipy.linalg.solve_banded((lower, upper), ab, b, check_finite=False)
-    chains = _chains(narrow_rows(ab, lower, upper))
-    if not chains:
-        return _gbsv(ab, lower, upper, b.copy())
-    in_core = np.ones(n, dtype=bool)
-    for s, t in chains:
-        in_core[s:t] = False
-    core = np.flatnonzero(in_core)
-    pos = np.full(n, -1, dtype=np.int64)
-    pos[core] = np.arange(core.size)
-    nc = core.size
-    # The core in the padded gbsv layout: work[l + u + pi - pj, pj] = A[core[pi], core[pj]].
-    work = np.zeros((2 * lower + upper + 1, nc), order="F")
-    bc = b[core].copy()
-    # Core intervals are separated by runs longer than the band, so no entry couples two of them
-    # and each copies as one block; entries whose row lies outside the interval are cleared.
-    edges = np.flatnonzero(np.diff(np.concatenate(([0], in_core.view(np.int8), [0]))))
-    for c0, c1 in zip(edges[::2], edges[1::2]):
-        p0 = pos[c0]
-        block = work[lower:, p0:p0 + c1 - c0]
-        block[:] = ab[:, c0:c1]
-        for d in range(lower + upper + 1):
-            offset = upper - d                  # row = column - offset
-            if offset > 0:
-                block[d, :min(offset, c1 - c0)] = 0.0
-            elif offset < 0:
-                block[d, max(0, c1 - c0 + offset):] = 0.0
-    eliminated = []
-    gttrf, gttrs = scipy.linalg.get_lapack_funcs(("gttrf", "gttrs"), (work,))
-    for s, t in chains:
-        dl, dd, du = (_diagonal(ab, upper, o, s + (o < 0), t - (o > 0)) for o in (-1, 0, 1))
-        dl, dd, du, du2, ipiv, info = gttrf(dl, dd, du)
-        if info != 0:                                   # singular run: solve everything at once
-            return _gbsv(ab, lower, upper, b.copy())
-        rhs = np.zeros((t - s, 3), order="F")
-        rhs[:, 0] = b[s:t]
-        if s > 0:
-            rhs[0, 1] = _diagonal(ab, upper, -1, s, s + 1)[0]          # A[s, s - 1]
-        if t < n:
-            rhs[-1, 2] = _diagonal(ab, upper, 1, t - 1, t)[0]          # A[t - 1, t]
-        Y, info = gttrs(dl, dd, du, du2, ipiv, rhs)
-        # Core rows that touch the run, and the run's columns they touch.
-        rows = np.concatenate((np.arange(max(0, s - upper), s), np.arange(t, min(n, t + lower))))
-        rows = rows[in_core[rows]]
-        edge = np.unique(np.concatenate((np.arange(s, min(t, s + upper)), np.arange(max(s, t - lower), t))))
-        off = edge[None, :] - rows[:, None]                           # column − row
-        inside = (off >= -lower) & (off <= upper)
-        A_re = np.where(inside, ab[np.clip(upper - off, 0, lower + upper), edge[None, :]], 0.0)
-        corr = A_re @ Y[edge - s]                                     # rows × 3
-        bc[pos[rows]] -= corr[:, 0]
-        for k, col in ((1, s - 1), (2, t)):
-            if 0 <= col < n:
-                pc = pos[col]
-                work[lower + upper + pos[rows] - pc, pc] -= corr[:, k]
-        eliminated.append((s, t, Y))
-    xc = _gbsv(work, lower, upper, bc, copy=False) if nc else bc
-    x = np.empty(n)
-    x[core] = xc
-    for s, t, Y in eliminated:
-        xs = Y[:, 0].copy()
-        if s > 0:
-            xs -= Y[:, 1] * x[s - 1]
-        if t < n:
-            xs -= Y[:, 2] * x[t]
-        x[s:t] = xs
-    return x
+    return SegmentedLU(ab, lower, upper).solve(b)
 
 
 def solve_float(system: System) -> np.ndarray:
@@ -224,13 +294,14 @@ def solve_exact(system: System, use_flint: bool | None = None) -> np.ndarray:
     use_flint = have_flint() if use_flint is None else use_flint
     rows = banded_rows(system.ab, system.lower, system.upper)
     rhs = list(system.rhs)
+    split = exact_split(system.ab, system.lower, system.upper)
     if use_flint:
         import flint
         conv = lambda v: flint.fmpq(v.numerator, v.denominator) if not isinstance(v, int) else flint.fmpq(v)
         rows = [{c: conv(v) for c, v in r.items()} for r in rows]
-        result = eliminate(rows, [conv(v) for v in rhs], system.lower)
+        result = eliminate(rows, [conv(v) for v in rhs], system.lower, split=split)
         return np.array([Fraction(int(v.p), int(v.q)) for v in result], dtype=object)
-    return np.array(eliminate(rows, rhs, system.lower), dtype=object)
+    return np.array(eliminate(rows, rhs, system.lower, split=split), dtype=object)
 
 
 def solve_mpmath(system: System) -> np.ndarray:

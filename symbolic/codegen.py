@@ -30,7 +30,7 @@ from .layouts import BCS, METHODS, Layout, build_layout
 from .printing import exact_pair, float_literal, linear_code
 
 GENERATOR = "symbolic.codegen"
-VERSION = "1"
+VERSION = "2"
 SHIPPED_M = tuple(range(1, 9))
 SHIPPED_DIR = Path(__file__).resolve().parent.parent / "numeric" / "_generated"
 SCALE_NAMES = ("1", "E/h", "E/h**2", "K/h", "K/h**2")
@@ -314,9 +314,17 @@ def render(spec: KernelSpec) -> str:
                 f"    q = np.minimum(np.minimum(k - n1, M), n1 + nd - k)",
                 f"    col = k - ({linear_code(f.first)}) + {linear_code(f.col)}",
                 "    Vo = np.asarray(V, dtype=object) if not isinstance(V, np.ndarray) else V",
+                "    # rows with the full horizon q = M are one contiguous run: plain diagonal slices;",
+                "    # only the (at most 2M - 2) rows with q < M near a and b go through the gather",
+                "    bulk = np.flatnonzero(q == M)",
+                "    b0, b1 = (int(bulk[0]), int(bulk[-1]) + 1) if bulk.size else (0, 0)",
+                "    edge = np.flatnonzero(q < M)",
                 f"    for o in range(-M, M + 1):",
-                f"        sel = q >= abs(o)",
-                f"        ab[UPPER + {linear_code(_add(f.row, _neg(f.col)))} - o, col[sel] + o] = Vo[FAMILY[q[sel], o + M]]",
+                f"        d = UPPER + {linear_code(_add(f.row, _neg(f.col)))} - o",
+                f"        if b1 > b0:",
+                f"            ab[d, int(col[b0]) + o:int(col[b0]) + o + b1 - b0] = Vo[FAMILY[M, o + M]]",
+                f"        sel = edge[q[edge] >= abs(o)]",
+                f"        ab[d, col[sel] + o] = Vo[FAMILY[q[sel], o + M]]",
             ]
     out += ["    return ab", "", "",
             "def rhs(n1, nd, n2, fb, g, u0, ul, out):",
