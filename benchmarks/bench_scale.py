@@ -9,7 +9,7 @@ time against N is fitted by least squares on log–log from 10⁵ to 10⁷ unkno
 (assemble + solve), the coupled assembly and solve, and Δ / Δ_max; kernel generation and
 imports are done before the clock starts (they are paid once per process, reported as
 ``setup_s``). ``--delta-method`` picks the Δ path of ``pdcouple.cases`` (``naive``: float
-subtraction; ``stable``: the double-double refinement of issue 6).
+subtraction; ``stable``: the double-double refinement of numeric.delta).
 
     python benchmarks/bench_scale.py --max-gb 10      # full run (~7 min; up to ~5.5 GB per point)
     python benchmarks/bench_scale.py --quick         # seconds, in-process

@@ -1,4 +1,4 @@
-"""Time the exact v_max of configurations the paper never treats (issue 3: target < 2 s each).
+"""Time the exact v_max of configurations the paper never treats (target: under 2 s each).
 
 Run from the repository root: ``python benchmarks/bench_vmax.py [--quick]``. Each row is a fresh
 configuration (new ℓ, a, b, δ, solution), so sympy's caches do not carry the answer over from a

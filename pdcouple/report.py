@@ -8,7 +8,6 @@ and MSCM, the variable horizon of eq. 26 for VHCM).
 from __future__ import annotations
 
 import json
-from dataclasses import replace
 
 from symbolic.numbers import fraction_str
 

@@ -173,7 +173,7 @@ def _check_keys(check: _Checker, data: dict) -> None:
             if key not in SCHEMA[section]:
                 known = ", ".join(SCHEMA[section])
                 check.fail(section, key, None, f"is not a known key of [{section}]; known keys: {known}"
-                           if section else f"is not a known top-level key (a table header is missing?)")
+                           if section else "is not a known top-level key (a table header is missing?)")
     for section, keys in SCHEMA.items():
         for key, (_, required) in keys.items():
             if required and key not in data.get(section, {}):

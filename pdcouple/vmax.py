@@ -1,7 +1,7 @@
 """Adapters for ``pdcouple vmax`` and ``pdcouple taylor``: argparse helpers and pure functions.
 
 ``run_vmax(args)`` turns the command-line strings into exact values and returns the JSON object of
-the CLI contract (issue 3, item 4) from :func:`symbolic.modeling_error.vmax_report`;
+the CLI contract from :func:`symbolic.modeling_error.vmax_report`;
 ``run_taylor(args)`` returns the text of an operator's or stencil's expansion
 (:func:`symbolic.taylor.render`). Bad input raises :class:`symbolic.errors.InputError` naming the
 argument; argparse itself only collects strings, so every rule lives here and in ``symbolic``.

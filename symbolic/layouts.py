@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import sympy as sp
 
 from .errors import InputError
 from .stencils import Stencil, central_second, finite_difference, one_sided_first, pd_trapezoid

@@ -13,7 +13,7 @@ profile, so v is piecewise polynomial; it is integrated exactly (:func:`solve_tw
 extrema are exact rationals or algebraic numbers, or closed forms in the symbol δ. Main entry
 points: :func:`modeling_error` and, for the CLI, :func:`vmax_report`. :func:`discrete_prediction`
 replaces c_k δ_v^(2k-2) by the PD stencil's modified equation minus the FD reference's
-(item 3 of issue 3): what Δ_max of a discrete scheme tends to at fixed m.
+: what Δ_max of a discrete scheme tends to at fixed m.
 """
 from __future__ import annotations
 
@@ -352,7 +352,7 @@ def modeling_error(length, a, b, delta_value, solution, bc: str = "mixed", horiz
 
 def discrete_prediction(length, a, b, delta_value, m: int, solution, bc: str = "mixed",
                         method: str = "MDCM", E=1) -> ModelingError:
-    """Leading behaviour of the discrete Δ(x) = u_CM - u_FDM at fixed m = δ/h (issue 3, item 3).
+    """Leading behaviour of the discrete Δ(x) = u_CM - u_FDM at fixed m = δ/h.
 
     The source c_k δ_v^(2k-2) becomes h^(2k-2) (A_k(δ_v/h) - A_k(1)): the trapezoidal PD stencil's
     modified equation minus that of the FD reference (:func:`symbolic.taylor.pd_stencil_coefficient`).

@@ -10,7 +10,7 @@ from pdcouple import cli
 from pdcouple.scene_cli import add_run_arguments, run_scene_command
 from symbolic.errors import InputError
 
-ISSUE_SCENE = '''
+REFERENCE_SCENE = '''
 [bar]
 length = "3"
 E = "1"
@@ -33,8 +33,8 @@ want = ["delta_max", "relative_error", "v_max"]
 
 
 def scene_text(**changes) -> str:
-    """ISSUE_SCENE with `key = value` lines replaced (key given as section__key)."""
-    lines = ISSUE_SCENE.strip().splitlines()
+    """REFERENCE_SCENE with `key = value` lines replaced (key given as section__key)."""
+    lines = REFERENCE_SCENE.strip().splitlines()
     section = ""
     out = []
     for line in lines:

@@ -1,4 +1,4 @@
-"""numeric.conditioning (issue 4's module), checked here for issue 6: the scalable 2-norm estimate
+"""numeric.conditioning: the scalable 2-norm estimate
 against the dense SVD on small N, with and without equilibration, and the fitted growth exponents.
 """
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Fuzzed bad input (issue 6, item 6): the CLI, expression strings and scene files.
+"""Fuzzed bad input: the CLI, expression strings and scene files.
 
 Every input either succeeds (exit 0) or ends with exactly one line ``pdcouple: error: ARG: RULE``
 on stderr and exit 2 — never a traceback. Grids stay small: the size guard is lowered through

@@ -1,8 +1,8 @@
-"""Hard configurations (issue 6, item 4): each solved by the float path against an exact or
+"""Hard configurations: each solved by the float path against an exact or
 high-precision reference, or refused with one clear message.
 
 Tolerances: Δ from the stable float path carries the data rounding of f_b(x_k) (≈ eps |f|) and
-the refinement limit; 1e-8 relative to max|Δ| is the issue's bar, and is what the assertions
+the refinement limit; 1e-8 relative to max|Δ| is the project's bar, and is what the assertions
 demand even where the measured agreement is far better (docs/stability.md).
 """
 from __future__ import annotations

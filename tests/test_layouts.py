@@ -54,9 +54,27 @@ def test_size_rule_messages_name_the_rule():
 
 
 def test_vhcm_node_horizons():
-    """Node a + k h has horizon min(k, m) h, symmetric near b (eq. 26 sampled at the nodes)."""
+    """The row of node a + k h applies the trapezoidal stencil of horizon min(k, m) h (eq. 26 at the
+    nodes, κ̄ = 2E/δ_v², eq. 28), symmetrically near b; found through the load vector's row ↔ node map."""
+    from symbolic.stencils import pd_trapezoid
     mod = kernel("VHCM", "mixed", 3)
     n1, nd, n2 = 5, 9, 5
-    k = np.arange(n1 + 1, n1 + nd)
-    q = np.minimum(np.minimum(k - n1, mod.M), n1 + nd - k)
-    assert list(q) == [1, 2, 3, 3, 3, 3, 2, 1]
+    size = mod.size(n1, nd, n2)
+    ab = np.zeros((mod.LOWER + mod.UPPER + 1, size))
+    mod.banded(n1, nd, n2, mod.values(1.0, 1.0, 1.0, 1.0), ab)
+    dense = np.zeros((size, size))
+    for d in range(ab.shape[0]):
+        for j in range(size):
+            i = j + d - mod.UPPER
+            if 0 <= i < size:
+                dense[i, j] = ab[d, j]
+    tag = 1000.0
+    rhs = mod.rhs(n1, nd, n2, tag + np.arange(n1 + nd + n2 + 1), 0.0, 0.0, 0.0, np.zeros(size))
+    horizons = []
+    for k in range(n1 + 1, n1 + nd):
+        (row,) = np.flatnonzero(rhs == tag + k)
+        entries = dense[row][dense[row] != 0]
+        q = (entries.size - 1) // 2
+        assert list(-entries) == [float(w) for w in pd_trapezoid(q).weights]
+        horizons.append(q)
+    assert horizons == [1, 2, 3, 3, 3, 3, 2, 1]

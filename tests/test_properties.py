@@ -1,4 +1,4 @@
-"""Property-based tests (issue 6, item 5): random rational configurations.
+"""Property-based tests: random rational configurations.
 
 * Degree of precision three (section 6.1): any cubic with rational coefficients is reproduced
   exactly by the exact path: u_CM = u_FDM = u at every node, Δ == 0 as Fractions.

@@ -1,4 +1,4 @@
-"""Scene files: the issue's keys as written, bundled scenes, and bad scenes (one line, exit 2)."""
+"""Scene files: the documented keys as written, bundled scenes, and bad scenes (one line, exit 2)."""
 from __future__ import annotations
 
 from fractions import Fraction
@@ -10,13 +10,13 @@ from pdcouple import scene_cli
 from pdcouple.scenes import load_scene
 from symbolic.errors import InputError
 
-from scene_helpers import ISSUE_SCENE, run_cli, run_json, scene_text, write_scene
+from scene_helpers import REFERENCE_SCENE, run_cli, run_json, scene_text, write_scene
 
 SCENES = Path(__file__).resolve().parent.parent / "scenes"
 
 
 def test_issue_scene_as_written(tmp_path):
-    scene = load_scene(write_scene(tmp_path, ISSUE_SCENE))
+    scene = load_scene(write_scene(tmp_path, REFERENCE_SCENE))
     assert scene.deltas == (Fraction(1, 8), Fraction(1, 16)) and scene.ms == (2, 4, 8)
     assert scene.problems[0].bc == "mixed" and scene.a == 1 and scene.b == 2
     doc = run_json(tmp_path / "scene.toml")
@@ -95,12 +95,12 @@ def test_bad_scene_one_line_exit_2_no_files(tmp_path, changes, message):
 
 
 @pytest.mark.parametrize("text, message", [
-    (ISSUE_SCENE + "colour = \"red\"\n", "[output] colour is not a known key of [output]"),
-    (ISSUE_SCENE + "[extras]\nx = 1\n", "[extras] is not a known section"),
-    (ISSUE_SCENE.replace('length = "3"\n', ""), "[bar] length is required"),
-    (ISSUE_SCENE.replace('[bar]', '[bar]\nlength = "4"'), "is not valid TOML"),
-    (ISSUE_SCENE + "[study]\nfixed_m = 3\n", "[study] fixed_m = 3 must be one of [nonlocal] m"),
-    (ISSUE_SCENE.replace('"x**4"', '"sqrt(2)*x**3"').replace('"float64"', '"exact"'),
+    (REFERENCE_SCENE + "colour = \"red\"\n", "[output] colour is not a known key of [output]"),
+    (REFERENCE_SCENE + "[extras]\nx = 1\n", "[extras] is not a known section"),
+    (REFERENCE_SCENE.replace('length = "3"\n', ""), "[bar] length is required"),
+    (REFERENCE_SCENE.replace('[bar]', '[bar]\nlength = "4"'), "is not valid TOML"),
+    (REFERENCE_SCENE + "[study]\nfixed_m = 3\n", "[study] fixed_m = 3 must be one of [nonlocal] m"),
+    (REFERENCE_SCENE.replace('"x**4"', '"sqrt(2)*x**3"').replace('"float64"', '"exact"'),
      "[methods] arithmetic = exact cannot be used"),
 ])
 def test_bad_scene_messages(tmp_path, text, message):

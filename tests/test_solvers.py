@@ -55,3 +55,35 @@ def test_mpmath_matches_exact_to_its_precision(dps):
 def test_float_matches_exact():
     exact = np.array([float(v) for v in solve_exact(_system("exact"))])
     assert np.allclose(solve_float(_system("float64")), exact, rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("method,variant,bc,m", [("MSCM", "text", "mixed", 8), ("MSCM", "published", "dirichlet", 3),
+                                                 ("VHCM", "text", "mixed", 5), ("MDCM", "text", "dirichlet", 1),
+                                                 ("FDM", "text", "mixed", 1)])
+def test_segmented_lu_matches_lapack_on_large_systems(method, variant, bc, m):
+    """The segmented LU (tridiagonal runs folded into a banded core) is backward stable like LAPACK gbsv:
+    the normwise backward error ‖A x − b‖ / (‖A‖ ‖x‖ + ‖b‖) stays a modest multiple of eps for both."""
+    import scipy.linalg
+    from numeric.solve import SegmentedLU
+    rng = np.random.default_rng(7)
+    n1, nd, n2 = 1500 + m, 1200, 1700
+    h = Fraction(1, 900)
+    system = assemble(kernel(method, bc, m, variant), n1, nd, n2, h, 2.0, rng.standard_normal(n1 + nd + n2 + 1),
+                      0.3, 0.1, -0.2)
+    assert system.size > 2048
+    ref = scipy.linalg.solve_banded((system.lower, system.upper), system.ab, system.rhs)
+    ab_before = system.ab.copy()
+    lu = SegmentedLU(system.ab, system.lower, system.upper)
+    A = system.sparse()
+    norm_a = np.max(np.abs(A).sum(axis=1))
+
+    def backward_error(x, b):
+        return np.max(np.abs(A @ x - b)) / (norm_a * np.max(np.abs(x)) + np.max(np.abs(b)))
+
+    for rhs in (system.rhs, rng.standard_normal(system.size)):
+        got = lu.solve(rhs)
+        expect = scipy.linalg.solve_banded((system.lower, system.upper), system.ab, rhs)
+        assert backward_error(got, rhs) <= 50 * np.finfo(float).eps
+        assert backward_error(got, rhs) <= 10 * max(backward_error(expect, rhs), np.finfo(float).eps)
+    assert np.array_equal(system.ab, ab_before)
+    assert np.allclose(solve_float(system), ref, rtol=1e-6, atol=1e-9 * np.max(np.abs(ref)))

@@ -1,0 +1,181 @@
+"""Stage 2 of the generator: a layout described as exact diagonal slices (:class:`KernelSpec`).
+
+Input: a :class:`~symbolic.layouts.Layout`. Output: the exact coefficient table, the band widths,
+and one diagonal slice per (row block, term, stencil offset), with every row and column position
+a linear form in the sizes (n1, nd, n2); a block whose diagonal offset is not constant is a bug
+of the layout and raises. :func:`signature` hashes the canonical inputs.
+"""
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+
+import sympy as sp
+
+from .layouts import Layout
+
+GENERATOR = "symbolic.codegen"
+VERSION = "2"
+SCALE_NAMES = ("1", "E/h", "E/h**2", "K/h", "K/h**2")
+
+
+def _scale_id(coefficient: str, derivative: int) -> int:
+    return {("1", 0): 0, ("E", 1): 1, ("E", 2): 2, ("K", 1): 3, ("K", 2): 4}[(coefficient, derivative)]
+
+
+def _add(*forms):
+    return tuple(sum(parts) for parts in zip(*forms))
+
+
+def _neg(form):
+    return tuple(-c for c in form)
+
+
+@dataclass(frozen=True)
+class Slice:
+    """ab[diag, col : col + count] = V[coef]: one stencil weight along one row block.
+
+    With ``clip`` (the index of a :class:`ClipOp`), the rows that op handles are left out.
+    """
+
+    diag: int
+    col: tuple[int, int, int, int]
+    count: tuple[int, int, int, int]
+    coef: int
+    clip: int | None = None
+
+
+@dataclass(frozen=True)
+class ClipOp:
+    """Rows of a block whose one-sided window would leave its copy use shifted windows.
+
+    ``side`` "first": the first c = min(max(0, reach), count) rows, row t shifted by reach − t nodes
+    into the copy; "last": the last c rows, row t shifted by −(reach − (count − 1 − t)). ``shifts``
+    maps a signed shift to the (offset, coefficient index) pairs of that stencil.
+    """
+
+    index: int
+    side: str
+    diag: int
+    col: tuple[int, int, int, int]
+    count: tuple[int, int, int, int]
+    reach: tuple[int, int, int, int]
+    shifts: tuple[tuple[int, tuple[tuple[int, int], ...]], ...]
+
+
+@dataclass(frozen=True)
+class FamilyOp:
+    """Variable-horizon rows (VHCM): V[table[q(k), o + m]] on diagonal diag(o), q(k) = min(k - n1, m, n1 + nd - k)."""
+
+    row: tuple[int, int, int, int]
+    first: tuple[int, int, int, int]
+    count: tuple[int, int, int, int]
+    col: tuple[int, int, int, int]
+    table: tuple[tuple[int, ...], ...]
+
+
+@dataclass(frozen=True)
+class RhsOp:
+    kind: str
+    row: tuple[int, int, int, int]
+    first: tuple[int, int, int, int]
+    count: tuple[int, int, int, int]
+
+
+@dataclass(frozen=True)
+class BlockSpec:
+    title: str
+    equation: str
+    formula: str
+    nodes: str
+    slices: tuple[Slice, ...]
+    family: FamilyOp | None
+    clips: tuple[ClipOp, ...] = ()
+
+
+@dataclass(frozen=True)
+class KernelSpec:
+    layout: Layout
+    coefficients: tuple[tuple[sp.Rational, int], ...]
+    lower: int
+    upper: int
+    copy_starts: tuple[tuple[str, tuple, tuple, tuple], ...]
+    blocks: tuple[BlockSpec, ...]
+    rhs: tuple[RhsOp, ...]
+    total: tuple[int, int, int, int]
+    signature: str
+
+
+def signature(layout: Layout) -> str:
+    text = f"{GENERATOR} {VERSION}\n{layout.canonical()}"
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def describe(layout: Layout) -> KernelSpec:
+    """Stage 2: positions as linear forms; every diagonal offset must be a constant."""
+    starts, dof = {}, (0, 0, 0, 0)
+    copy_rows = []
+    for c in layout.copies:
+        first, last = c.first.vector(), c.last.vector()
+        size = _add(last, _neg(first), (0, 0, 0, 1))
+        starts[c.name] = (dof, first)
+        copy_rows.append((c.name, dof, first, size))
+        dof = _add(dof, size)
+    table: dict[tuple[sp.Rational, int], int] = {}
+
+    def coef_id(value, scale):
+        return table.setdefault((sp.Rational(value), scale), len(table))
+
+    diags, blocks, rhs, row, nclip = [], [], [], (0, 0, 0, 0), 0
+    copies = {c.name: c for c in layout.copies}
+    for block in layout.rows:
+        first, last = block.first.vector(), block.last.vector()
+        count = _add(last, _neg(first), (0, 0, 0, 1))
+        slices, family, clips = [], None, []
+        for term in block.terms:
+            cstart, cfirst = starts[term.copy]
+            col0 = _add(cstart, first, _neg(cfirst))
+            scale = _scale_id(term.coefficient, term.derivative)
+            diag_base = _add(row, _neg(col0))
+            if any(diag_base[:3]):
+                raise AssertionError(f"{layout.key}: block {block.title} is not on fixed diagonals")
+            if term.family:
+                m = len(term.family)
+                ids = tuple(tuple(coef_id(term.factor * s.weights[s.offsets.index(o)], scale)
+                                  if abs(o) <= s.horizon else -1 for o in range(-m, m + 1))
+                            for s in term.family)
+                family = FamilyOp(row, first, count, col0, ((-1,) * (2 * m + 1),) + ids)
+                diags.extend(diag_base[3] - o for o in range(-m, m + 1))
+                continue
+            clip = None
+            if term.clip:
+                lo, hi = term.offset_range
+                if lo < 0 < hi:
+                    raise AssertionError("only one-sided stencils are clipped")
+                width, side = hi - lo, "first" if lo < 0 else "last"
+                shifts = []
+                for shift in range(1, width + 1) if side == "first" else range(-width, 0):
+                    st = term.shifted(shift)
+                    shifts.append((shift, tuple((o, coef_id(term.factor * w, scale))
+                                                for o, w in zip(st.offsets, st.weights))))
+                    diags.extend(diag_base[3] - o for o in st.offsets)
+                clip = nclip
+                reach = (_add(copies[term.copy].first.vector(), (0, 0, 0, -lo), _neg(first)) if side == "first"
+                         else _add(last, (0, 0, 0, hi), _neg(copies[term.copy].last.vector())))
+                clips.append(ClipOp(nclip, side, diag_base[3], col0, count, reach, tuple(shifts)))
+                nclip += 1
+            for o, w in zip(term.stencil.offsets, term.stencil.weights):
+                d = diag_base[3] - o
+                slices.append(Slice(d, _add(col0, (0, 0, 0, o)), count, coef_id(term.factor * w, scale), clip))
+                diags.append(d)
+        blocks.append(BlockSpec(block.title, block.equation, block.formula,
+                                f"{block.first} .. {block.last}", tuple(slices), family, tuple(clips)))
+        if block.rhs != "0":
+            rhs.append(RhsOp(block.rhs, row, first, count))
+        row = _add(row, count)
+    if row != dof:
+        raise AssertionError(f"{layout.key}: {row} rows for {dof} unknowns")
+    lower, upper = max(max(diags), 0), max(-min(diags), 0)
+    coefficients = tuple(sorted(table, key=table.get))
+    return KernelSpec(layout, coefficients, lower, upper, tuple(copy_rows), tuple(blocks), tuple(rhs), dof,
+                      signature(layout))
