@@ -66,6 +66,12 @@ def _codegen(args) -> int:
     return 0
 
 
+def _numerical_failure(exc: BaseException) -> bool:
+    """A singular or overflowing float system (e.g. E so small that it rounds to 0)."""
+    import numpy as np
+    return isinstance(exc, (np.linalg.LinAlgError, FloatingPointError, OverflowError, ZeroDivisionError))
+
+
 def main(argv: list[str] | None = None) -> int:
     try:
         args = _parser().parse_args(argv)
@@ -88,6 +94,12 @@ def main(argv: list[str] | None = None) -> int:
             return 0
     except InputError as exc:
         print(f"pdcouple: error: {exc}", file=sys.stderr)
+        return 2
+    except (ArithmeticError, ValueError) as exc:
+        if not _numerical_failure(exc):
+            raise
+        print(f"pdcouple: error: the system could not be solved in this arithmetic ({exc}); "
+              "check E, δ and the solution, or use --arithmetic exact or mpmath:50", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("pdcouple: interrupted", file=sys.stderr)
