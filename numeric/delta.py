@@ -13,25 +13,28 @@ subtraction then returns round-off instead of modeling error.
 The stable path (:func:`stable_delta`) never subtracts two large solutions:
 
 1. The FDM reference ``u_F`` is solved by mixed-precision iterative refinement
-   (:func:`refine`): the float64 LU factors of the matrix are computed once (LAPACK ``gbtrf``);
-   each step evaluates the residual ``r = b − A x`` in double-double arithmetic (error-free
-   transformations, about 106 significant bits) with the *exact* matrix entries (each entry is a
+   (:func:`refine`): the float64 LU factors of the matrix are computed once
+   (``numeric.solve.SegmentedLU``, or any object with ``solve``); each step evaluates the residual
+   ``r = b − A x`` in twice the working precision (error-free transformations, Dot2-style
+   accumulation, :meth:`DDBanded.residual`) with the *exact* matrix entries (each entry is a
    small rational times E/h, E/h², K/h or K/h², rounded to a double-double from its exact
    Fraction value) and adds the float correction ``A⁻¹ r`` to the double-double iterate.
-   ``u_F`` is then known to ~1e-30 relative, not to eps·cond.
+   ``u_F`` is then known to ~1e-25 relative (:data:`REFERENCE_TOL`), not to eps·cond.
 2. The coupled solution is written ``U = P u_F + D``, where ``P`` copies ``u_F`` onto every
    copy of the displacement (the overlaps hold two copies, eq. 32). ``D`` solves
    ``A D = b − A P u_F``; that residual is small (it vanishes on every finite-difference row and on
    the displacement-matching rows, is ``E (pd − d2) u_F = O(δ²)`` on the peridynamic rows and
    O(h³) on the stress-matching rows), and
    it is computed in double-double, so its relative accuracy survives the cancellation. ``D`` is
-   refined the same way, and ``Δ = to_grid(D)`` exactly, because ``to_grid(P u_F) = u_F``.
+   refined the same way to :data:`CORRECTION_TOL` of |D|, and ``Δ = to_grid(D)`` exactly,
+   because ``to_grid(P u_F) = u_F``. Both refinements stop early when the extrapolated next
+   correction is below their tolerance (:func:`refine`).
 
 The error of Δ is then of the order eps·|Δ| plus the effect of rounding the data f_b(x_k), which
 is common to both models and enters Δ only through (S_CM − S_FDM) δf = O(eps·(δ² + h²)·|f|).
 Refinement converges while eps times the row-equilibrated (Skeel) condition number is ≪ 1, not
 the raw 2-norm one: MDCM at δ = 1/2048, m = 8 has cond₂ = 2.7e15 but 3.6e9 after equilibration,
-and converges in 5 + 6 steps. :class:`Refinement` records the history and ``converged`` so a
+and converges in 3 + 3 steps. :class:`Refinement` records the history and ``converged`` so a
 caller can fall back to exact or mpmath arithmetic.
 
 Main entry points: :func:`delta` (naive), :func:`stable_delta`, :func:`refine`, :func:`dd_matrix`.
@@ -45,8 +48,18 @@ import numpy as np
 import scipy.linalg.lapack as lapack
 
 DELTA_METHODS = ("stable", "naive")
-# The correction D only needs its own float digits: stop at 2^-70 |D| (u_FDM goes to 2^-100 |u|).
-CORRECTION_TOL = 2.0 ** -70
+# Rows per block of DDBanded.residual (the temporaries of one block stay in the CPU cache).
+RESIDUAL_CHUNK = 8192
+# Threads of DDBanded.residual on disjoint row blocks (numpy releases the GIL inside each block
+# operation; the result does not depend on it). 1: on the 2-CPU project machine two threads were
+# 5 % slower at 10⁶ (the blocks are too short to amortise the GIL hand-over).
+RESIDUAL_THREADS = 1
+# The correction D only needs its own float digits: stop at 2^-47 ≈ 7e-15 of |D| ≈ |Δ| (u_FDM goes to
+# 2^-100 |u|). Both stop one step early when the extrapolated next correction is below the tolerance.
+CORRECTION_TOL = 2.0 ** -47
+# The FDM reference: 2^-80 ≈ 8e-25 of |u|, about the accuracy that double-double residuals can
+# deliver at eps²·cond (refinement stagnates there; beyond it steps are wasted).
+REFERENCE_TOL = 2.0 ** -80
 
 
 def delta(u_cm: np.ndarray, u_fdm: np.ndarray) -> np.ndarray:
@@ -148,29 +161,112 @@ class DDBanded:
     def size(self) -> int:
         return self.hi.shape[1]
 
-    def matvec(self, xh: np.ndarray, xl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """A · (xh + xl) in double-double, vectorised along each diagonal (Dekker's product with the
-        splits of x and of the band computed once)."""
-        n = self.size
+    def _diagonals(self) -> list:
+        """The nonzero entries of the band as runs of one constant value along a diagonal (read
+        off the assembled band, computed once): the kernels fill each diagonal by slices of a few
+        distinct values, so a diagonal is a handful of runs, each restricted to where it is
+        nonzero. A run is (first row, length, first column, hi, lo, split of hi or None); the split
+        is None where hi is ± a power of two (then hi·x is exact in float: the finite-difference
+        rows for binary h and E)."""
         if self._split is None:
-            self._split = _split(self.hi)
-        sh, sl = self._split
-        xsh, xsl = _split(xh)
-        acc_h, acc_l = np.zeros(n), np.zeros(n)
-        for d in range(self.lower + self.upper + 1):
-            shift = d - self.upper
-            j0, j1 = max(0, -shift), min(n, n - shift)
-            if j0 >= j1 or not self.hi[d, j0:j1].any():
-                continue
-            cols = slice(j0, j1)
-            a, b = self.hi[d, cols], xh[cols]
-            p = a * b
-            ah, al, bh, bl = sh[d, cols], sl[d, cols], xsh[cols], xsl[cols]
-            e = ((ah * bh - p) + ah * bl + al * bh) + al * bl + (a * xl[cols] + self.lo[d, cols] * b)
-            ph, pl = _quick_two_sum(p, e)
-            rows = slice(j0 + shift, j1 + shift)
-            acc_h[rows], acc_l[rows] = dd_add(acc_h[rows], acc_l[rows], ph, pl)
-        return acc_h, acc_l
+            n, plan = self.size, []
+            for d in range(self.lower + self.upper + 1):
+                shift = d - self.upper
+                j0, j1 = max(0, -shift), min(n, n - shift)
+                if j0 >= j1:
+                    continue
+                hi, lo = self.hi[d, j0:j1], self.lo[d, j0:j1]
+                change = hi[1:] != hi[:-1]
+                if lo.any():
+                    change |= lo[1:] != lo[:-1]
+                change = np.flatnonzero(change) + 1
+                bounds = np.concatenate(([0], change, [j1 - j0]))
+                for s, t in zip(bounds[:-1].tolist(), bounds[1:].tolist()):
+                    a = float(hi[s])
+                    if a == 0.0:
+                        continue
+                    exact = abs(np.frexp(a)[0]) == 0.5
+                    plan.append((j0 + s + shift, t - s, j0 + s, a, float(lo[s]),
+                                 None if exact else tuple(float(v) for v in _split(a))))
+            plan.sort(key=lambda run: run[0])
+            self._split = plan
+        return self._split
+
+    def residual(self, bh: np.ndarray, bl: np.ndarray, xh: np.ndarray, xl: np.ndarray):
+        """b − A · x for double-doubles b = bh + bl and x = xh + xl, vectorised along each diagonal
+        over its nonzero extent; returns an unnormalised pair (s, c), value s + c.
+
+        Each product a·xh is split exactly (Dekker's TwoProduct with the split of the band computed
+        once; skipped where a is a power of two, the product being exact); the high parts are
+        subtracted with Knuth's TwoSum from one float accumulator and all error terms (and the
+        first-order terms a·xl, lo·xh) from a second one: Ogita, Rump and Oishi's Dot2, as
+        accurate as if computed in twice the working precision (error ≤ eps·|b − Ax| +
+        O(eps²)·(|b| + |A||x|)), at a third of the cost of a double-double add per diagonal.
+        """
+        acc = np.array(bh, dtype=float)
+        comp = np.array(bl, dtype=float)
+        plan = self._diagonals()
+        n, chunk = self.size, RESIDUAL_CHUNK
+        starts = range(0, n, chunk)
+        workers = min(RESIDUAL_THREADS, len(starts) // 8)
+        if workers > 1:
+            # Disjoint row ranges, each row computed exactly as in one thread (bit-identical).
+            from concurrent.futures import ThreadPoolExecutor
+            parts = [starts[k::workers] for k in range(workers)]
+            with ThreadPoolExecutor(workers) as pool:
+                list(pool.map(lambda blocks: self._residual_blocks(plan, blocks, acc, comp, xh, xl), parts))
+        else:
+            self._residual_blocks(plan, starts, acc, comp, xh, xl)
+        return acc, comp
+
+    def _residual_blocks(self, plan, starts, acc, comp, xh, xl) -> None:
+        n, chunk = self.size, RESIDUAL_CHUNK
+        need_split = any(run[5] is not None for run in plan)
+        # Row blocks of RESIDUAL_CHUNK rows, all runs within a block: the temporaries stay in
+        # cache (numpy otherwise streams ~20 full-length temporaries per diagonal through memory).
+        for c0 in starts:
+            c1 = min(n, c0 + chunk)
+            if need_split:              # the split of x on the columns this block of rows touches
+                x0 = max(0, c0 - self.lower)
+                xsh, xsl = _split(xh[x0:min(n, c1 + self.upper)])
+            for r0, length, col, a, lo, split in plan:
+                if r0 >= c1:
+                    break
+                i0, i1 = max(c0, r0), min(c1, r0 + length)
+                if i0 >= i1:
+                    continue
+                j0 = col + i0 - r0
+                j1 = j0 + i1 - i0
+                b = xh[j0:j1]
+                p = b * a
+                e = xl[j0:j1] * a
+                if split is not None:
+                    ah, al = split
+                    bh_, bl_ = xsh[j0 - x0:j1 - x0], xsl[j0 - x0:j1 - x0]
+                    t = bh_ * ah
+                    t -= p
+                    t += bl_ * ah
+                    t += bh_ * al
+                    t += bl_ * al
+                    e += t
+                if lo:
+                    e += b * lo
+                s0 = acc[i0:i1]
+                t = s0 - p
+                bb = t - s0
+                q = t - bb
+                np.subtract(s0, q, out=q)
+                bb += p
+                q -= bb
+                q -= e
+                s0[...] = t
+                comp[i0:i1] += q
+
+    def matvec(self, xh: np.ndarray, xl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A · (xh + xl) in double-double (normalised), by :meth:`residual` with b = 0."""
+        zero = np.zeros(self.size)
+        s, c = self.residual(zero, zero, xh, xl)
+        return _quick_two_sum(-s, -c)
 
 
 def dd_matrix(kernel, n1: int, nd: int, n2: int, h, E, K) -> DDBanded:
@@ -260,28 +356,37 @@ class Refinement:
                 "last_correction": self.corrections[-1] if self.corrections else None}
 
 
-def refine(lu: BandedLU, A: DDBanded, b: tuple, offset: tuple | None = None,
-           max_iter: int = 12, tol: float = 2.0 ** -100) -> Refinement:
+def refine(lu, A: DDBanded, b: tuple, offset: tuple | None = None,
+           max_iter: int = 12, tol: float = 2.0 ** -100, x0: np.ndarray | None = None) -> Refinement:
     """Solve A (offset + x) = b for x by iterative refinement with double-double residuals.
 
-    Stops when max|correction| ≤ tol · max|x| (double-double accuracy), or when a correction no
-    longer shrinks by half (stagnation: eps·cond(A) too large; ``converged`` is then True only if
-    the correction is already below 2^-60 · max|x|, i.e. x is still far more accurate than a
-    float64 solve).
+    ``lu`` is any factorization with ``solve(rhs)`` (:class:`BandedLU`, ``numeric.solve.SegmentedLU``).
+    Stops when max|correction| ≤ tol · max|x|, or when the next correction, extrapolated from the
+    observed contraction ρ = |d_k| / |d_(k-1)| < 1/2 (refinement converges linearly with
+    ρ ≈ eps·cond), would be: ρ·|d_k| ≤ tol · max|x| (then no residual is evaluated for a step
+    that could not change x by more than tol). Also stops when a correction no longer shrinks by
+    half (stagnation: eps·cond(A) too large; ``converged`` is then True only if the correction is
+    already below 2^-60 · max|x|, i.e. x is still far more accurate than a float64 solve).
+
+    ``x0``, if given, must be ``lu.solve(b_hi + b_lo)`` (the float solve already done by the
+    caller with the same factors, offset None): it is taken as the first step instead of solving again.
     """
     rh, rl = b
     if offset is not None:
-        ah, al = A.matvec(*offset)
-        rh, rl = dd_add(rh, rl, -ah, -al)
+        rh, rl = A.residual(rh, rl, *offset)
     r0 = (rh, rl)
     xh, xl = np.zeros(A.size), np.zeros(A.size)
     result = Refinement(xh, xl)
     previous = np.inf
-    for _ in range(max_iter):
-        d = lu.solve(rh + rl)
+    for step in range(max_iter):
+        d = lu.solve(rh + rl) if step or x0 is None else np.array(x0, dtype=float)
         if not np.all(np.isfinite(d)):
             raise np.linalg.LinAlgError("refinement produced a non-finite correction")
-        xh, xl = dd_add(xh, xl, d, np.zeros_like(d))
+        if step == 0:
+            xh, xl = d, np.zeros_like(d)
+        else:
+            sh, se = two_sum(xh, d)
+            xh, xl = _quick_two_sum(sh, se + xl)
         size = float(np.max(np.abs(d), initial=0.0))
         scale = float(np.max(np.abs(xh), initial=0.0))
         result.corrections.append(size)
@@ -291,31 +396,39 @@ def refine(lu: BandedLU, A: DDBanded, b: tuple, offset: tuple | None = None,
         if size > 0.5 * previous:
             result.converged = size <= 2.0 ** -60 * scale
             break
+        if previous < np.inf and size * (size / previous) <= tol * scale:
+            result.converged = True
+            break
         previous = size
-        ah, al = A.matvec(xh, xl)
-        rh, rl = dd_add(r0[0], r0[1], -ah, -al)
+        rh, rl = A.residual(r0[0], r0[1], xh, xl)
     result.hi, result.lo = xh, xl
     return result
 
 
 def refined_solve(kernel, n1: int, nd: int, n2: int, h, E, K, ab_float: np.ndarray,
-                  b: tuple, offset: tuple | None = None, tol: float = 2.0 ** -100) -> Refinement:
-    """Assemble the double-double matrix, factor the float one, refine (see :func:`refine`)."""
+                  b: tuple, offset: tuple | None = None, tol: float = 2.0 ** -100, lu=None,
+                  x0: np.ndarray | None = None) -> Refinement:
+    """Assemble the double-double matrix, factor the float one (unless ``lu`` is given), refine
+    (see :func:`refine`). The factors are ``numeric.solve.SegmentedLU`` (tridiagonal runs + banded core)."""
     A = dd_matrix(kernel, n1, nd, n2, h, E, K)
-    lu = BandedLU(ab_float, A.lower, A.upper)
-    return refine(lu, A, b, offset, tol=tol)
+    if lu is None:
+        x0 = None                        # x0 is only valid with the caller's factors
+        from .solve import SegmentedLU
+        lu = SegmentedLU(np.asarray(ab_float, dtype=float), A.lower, A.upper)
+    return refine(lu, A, b, offset, tol=tol, x0=x0)
 
 
 def stable_delta(kernel, sizes: tuple[int, int, int], h, E, K, ab_float: np.ndarray, b: tuple,
-                 u_fdm: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, Refinement]:
+                 u_fdm: tuple[np.ndarray, np.ndarray], lu=None) -> tuple[np.ndarray, Refinement]:
     """Δ on the grid (float) from the correction D of ``U = P u_F + D`` (module docstring).
 
     ``u_fdm`` is the refined FDM solution on the grid as (hi, lo); ``b`` the coupled load vector
-    in double-double (:func:`dd_rhs`); ``ab_float`` the float64 banded matrix of the method.
+    in double-double (:func:`dd_rhs`); ``ab_float`` the float64 banded matrix of the method;
+    ``lu`` optional float factors of it (reused from the float solve).
     """
     nodes = copy_nodes(kernel, *sizes)
     offset = (u_fdm[0][nodes], u_fdm[1][nodes])
-    ref = refined_solve(kernel, *sizes, h, E, K, ab_float, b, offset, tol=CORRECTION_TOL)
+    ref = refined_solve(kernel, *sizes, h, E, K, ab_float, b, offset, tol=CORRECTION_TOL, lu=lu)
     gh = kernel.to_grid(*sizes, ref.hi)
     gl = kernel.to_grid(*sizes, ref.lo)
     return gh + gl, ref

@@ -29,6 +29,7 @@ import numpy as np
 
 from numeric import assemble, load_kernel, shipped_kernel, solve
 from numeric import delta as stable
+from numeric.solve import SEGMENT_MIN_SIZE, SegmentedLU
 from numeric.delta import DELTA_METHODS, delta as delta_of, max_abs, signed_max
 from symbolic.errors import InputError
 from symbolic.layouts import BCS, METHODS, VARIANTS, build_layout, check_sizes, dof_count
@@ -259,39 +260,88 @@ def _loads(case: Case, n: int) -> Loads:
                  np.array([fu(t) for t in xs], dtype=object))
 
 
-def _solve_method(case: Case, method: str, sizes, data: Loads, timings: dict, prefix: str = ""):
+def _solve_method(case: Case, method: str, sizes, data: Loads, timings: dict, prefix: str = "", factors=None,
+                  need_solution: bool = True):
+    """Assemble and solve. With ``factors`` (a list), in float64, ``(lu, x)`` is appended to it: the
+    float LU factors used (``numeric.solve.SegmentedLU``, the solver of ``solve_banded_segmented``;
+    None for small or tridiagonal systems, which go to ``solve``) and the solution in the unknowns'
+    order, for reuse by the refinement of the stable Δ; the solution is the same as
+    ``solve(system)``'s. ``need_solution=False`` (with factors) only factors when it can: the
+    stable Δ recomputes u_CM from u_FDM + Δ; the returned grid solution is then None."""
     mod = kernel(method, case.bc, case.m, case.variant)
     t0 = time.perf_counter()
     system = assemble(mod, *sizes, case.h, case.E, data.fb, data.g, data.u0, data.ul,
                       case.arithmetic, case.kappa_factor if method != "FDM" else 1)
     t1 = time.perf_counter()
-    u = system.to_grid(solve(system))
+    lu = x = None
+    if factors is not None and case.arithmetic == "float64" and system.ab.shape[1] >= SEGMENT_MIN_SIZE \
+            and max(system.lower, system.upper) > 1:
+        lu = SegmentedLU(system.ab, system.lower, system.upper)
+        x = lu.solve(system.rhs) if need_solution else None
+    else:
+        x = solve(system)
+    if factors is not None:
+        factors.append((lu, x))
+    u = system.to_grid(x) if x is not None else None
     t2 = time.perf_counter()
     timings[prefix + "assemble"] = timings.get(prefix + "assemble", 0.0) + t1 - t0
     timings[prefix + "solve"] = timings.get(prefix + "solve", 0.0) + t2 - t1
     return system, u
 
 
-@dataclass
 class Reference:
     """The FDM solution on one grid (shared by all methods with the same grid, BC and data).
 
     In float64 ``u`` is the refined solution (double-double ``u + u_lo`` solves the FDM system with
-    its exact coefficients to ~1e-30 relative, :func:`numeric.delta.refine`); ``u_naive`` is the
+    its exact coefficients to ~1e-25 relative, :func:`numeric.delta.refine`); ``u_naive`` is the
     plain float64 solve, kept for the naive Δ. In exact/mpmath arithmetic ``u_lo``/``u_naive`` are None.
+
+    The refinement is lazy: :func:`solve_reference` only solves in float64, and the first access to
+    ``u``, ``u_lo``, ``u_dd`` or ``refinement`` refines (``timings["refine"]``), so the naive Δ
+    never pays for it.
     """
 
-    sizes: tuple[int, int, int]
-    loads: Loads
-    u: np.ndarray
-    timings: dict
-    u_lo: np.ndarray | None = None
-    u_naive: np.ndarray | None = None
-    refinement: dict | None = None
+    def __init__(self, sizes, loads, u, timings, u_lo=None, u_naive=None, refinement=None, refine=None):
+        self.sizes, self.loads, self.timings = sizes, loads, timings
+        self._u, self._u_lo, self.u_naive, self._refinement = u, u_lo, u_naive, refinement
+        self._refine = refine
+
+    @property
+    def refined(self) -> bool:
+        return self._refine is None
+
+    def ensure_refined(self) -> float:
+        """Run the pending refinement; returns the seconds it took (0 when already done)."""
+        if self._refine is None:
+            return 0.0
+        t0 = time.perf_counter()
+        self._u, self._u_lo, self._refinement = self._refine()
+        self._refine = None
+        elapsed = time.perf_counter() - t0
+        self.timings["refine"] = elapsed
+        return elapsed
+
+    @property
+    def u(self) -> np.ndarray:
+        self.ensure_refined()
+        return self._u
+
+    @property
+    def u_lo(self) -> np.ndarray | None:
+        self.ensure_refined()
+        return self._u_lo
+
+    @property
+    def refinement(self) -> dict | None:
+        self.ensure_refined()
+        return self._refinement
 
     @property
     def u_dd(self) -> tuple[np.ndarray, np.ndarray]:
         return self.u, self.u_lo if self.u_lo is not None else np.zeros(len(self.u))
+
+    def __repr__(self) -> str:
+        return f"Reference(sizes={self.sizes}, refined={self.refined})"
 
 
 def _load_vector_dd(mod, sizes, data: Loads):
@@ -305,16 +355,21 @@ def solve_reference(case: Case) -> Reference:
         t0 = time.perf_counter()
         data = loads(case, sum(sizes))
         timings["loads"] = time.perf_counter() - t0
-        system, u = _solve_method(case, "FDM", sizes, data, timings)
+        factors = [] if case.arithmetic == "float64" else None
+        system, u = _solve_method(case, "FDM", sizes, data, timings, factors=factors)
     if case.arithmetic != "float64":
         return Reference(sizes, data, u, timings)
-    t0 = time.perf_counter()
-    ref = stable.refined_solve(system.kernel, *sizes, case.h, case.E, case.E, system.ab,
-                               _load_vector_dd(system.kernel, sizes, data))
-    hi, lo = system.to_grid(ref.hi), system.to_grid(ref.lo)
-    hi, lo = stable.two_sum(hi, lo)
-    timings["refine"] = time.perf_counter() - t0
-    return Reference(sizes, data, hi, timings, lo, u, ref.info())
+    h, E = case.h, case.E
+    lu, x0 = factors[0]
+
+    def refine():
+        ref = stable.refined_solve(system.kernel, *sizes, h, E, E, system.ab,
+                                   _load_vector_dd(system.kernel, sizes, data), lu=lu, x0=x0,
+                                   tol=stable.REFERENCE_TOL)
+        hi, lo = stable.two_sum(system.to_grid(ref.hi), system.to_grid(ref.lo))
+        return hi, lo, ref.info()
+
+    return Reference(sizes, data, u, timings, None, u, None, refine)
 
 
 @dataclass
@@ -337,14 +392,17 @@ class CaseResult:
         return self.index_at_max * self.case.h
 
 
-def _stable_delta(case: Case, sizes, system, reference: Reference, timings: dict):
+def _stable_delta(case: Case, sizes, system, reference: Reference, timings: dict, lu=None):
     """Δ by the correction D = U − P u_FDM (numeric.delta.stable_delta), and u_CM = u_FDM + Δ."""
+    pending = reference.ensure_refined()
+    if pending:
+        timings["reference_refine"] = timings.get("reference_refine", 0.0) + pending
     t0 = time.perf_counter()
     if reference.u_lo is None:
         raise ValueError("the reference was not refined: solve it with solve_reference in float64")
     b = _load_vector_dd(system.kernel, sizes, reference.loads)
     d, ref = stable.stable_delta(system.kernel, sizes, case.h, case.E, case.E * case.kappa_factor, system.ab, b,
-                                 reference.u_dd)
+                                 reference.u_dd, lu=lu)
     timings["refine"] = time.perf_counter() - t0
     info = ref.info()
     info["reference"] = reference.refinement
@@ -365,17 +423,26 @@ def run_case(case: Case, reference: Reference | None = None) -> CaseResult:
         timings.update({f"reference_{k}": v for k, v in reference.timings.items()})
     info = None
     with _precision(case):
-        system, u_cm = _solve_method(case, case.method, sizes, reference.loads, timings)
+        stable_path = case.arithmetic == "float64" and case.delta_method != "naive"
+        factors = [] if stable_path else None
+        system, u_cm = _solve_method(case, case.method, sizes, reference.loads, timings, factors=factors,
+                                     need_solution=not stable_path)
+        if stable_path:                 # the lazy reference refinement, as its own stage
+            pending = reference.ensure_refined()
+            if pending:
+                timings["reference_refine"] = timings.get("reference_refine", 0.0) + pending
+        u_fdm = None
         t0 = time.perf_counter()
         if case.arithmetic != "float64":
             d = delta_of(u_cm, reference.u)
         elif case.delta_method == "naive":
-            d = delta_of(u_cm, reference.u_naive if reference.u_naive is not None else reference.u)
+            u_fdm = reference.u_naive if reference.u_naive is not None else reference.u
+            d = delta_of(u_cm, u_fdm)
         else:
-            d, u_cm, info = _stable_delta(case, sizes, system, reference, timings)
+            d, u_cm, info = _stable_delta(case, sizes, system, reference, timings, lu=factors[0][0])
         dmax, imax = signed_max(d)
         err = max_abs(u_cm - reference.loads.u)
         timings["delta"] = time.perf_counter() - t0
     timings["total"] = time.perf_counter() - start
-    return CaseResult(case, sizes, system.size, reference.loads.x, u_cm, reference.u, d, dmax, imax, err, timings,
+    return CaseResult(case, sizes, system.size, reference.loads.x, u_cm, reference.u if u_fdm is None else u_fdm, d, dmax, imax, err, timings,
                       info)

@@ -10,7 +10,7 @@ Two references, both independent of the double-double code under test:
   at O(N · bandwidth) big-integer operations per step instead of the superlinear cost of the
   rational elimination (214 s for one MSCM system at δ = 1/256, m = 8).
 
-Tolerances: the float path must give Δ_max to 1e-8 relative (issue 6). What remains after the
+Tolerances: the float path must give Δ_max to 1e-8 relative. What remains after the
 stable path is the rounding of the data f_b(x_k) and of the float64 nodes (common to both models,
 entering Δ only through (S_CM − S_FDM) δf), measured at ≤ 3e-13 relative.
 """
