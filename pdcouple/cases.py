@@ -36,6 +36,7 @@ from symbolic.layouts import BCS, METHODS, VARIANTS, build_layout, check_sizes, 
 from symbolic.numbers import fraction_str
 
 ARITHMETICS = ("float64", "exact", "mpmath")
+FLOAT_RANGE = (1e-150, 1e150)   # E, δ, ℓ: E/h² and its products stay finite and normal in float64
 MAX_UNKNOWNS = 20_000_000
 MAX_EXACT_UNKNOWNS = 200_000
 LIMIT_VARIABLES = {"float64": "PDCOUPLE_MAX_UNKNOWNS", "exact": "PDCOUPLE_MAX_EXACT_UNKNOWNS",
@@ -131,6 +132,11 @@ def grid_sizes(case: Case) -> tuple[int, int, int]:
     for value, argument in ((case.length, "--length"), (case.delta, "--delta"), (case.E, "--E")):
         if value <= 0:
             raise InputError(argument, f"must be positive, got {fraction_str(value)}")
+        low, high = (Fraction(bound) for bound in FLOAT_RANGE)
+        if case.arithmetic == "float64" and not low <= value <= high:
+            shown = fraction_str(value) if len(fraction_str(value)) <= 40 else ("≈ 0" if value < low else "too large")
+            raise InputError(argument, f"must lie in [{FLOAT_RANGE[0]:g}, {FLOAT_RANGE[1]:g}] for float64 arithmetic, "
+                                       f"got {shown} (use --arithmetic exact or mpmath:50)")
     if not 0 < case.a < case.b < case.length:
         raise InputError("--a" if not 0 < case.a < case.length else "--b",
                          f"the interfaces must satisfy 0 < a < b < ℓ, got a = {fraction_str(case.a)}, "

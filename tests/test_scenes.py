@@ -15,7 +15,7 @@ from scene_helpers import REFERENCE_SCENE, run_cli, run_json, scene_text, write_
 SCENES = Path(__file__).resolve().parent.parent / "scenes"
 
 
-def test_issue_scene_as_written(tmp_path):
+def test_reference_scene_as_written(tmp_path):
     scene = load_scene(write_scene(tmp_path, REFERENCE_SCENE))
     assert scene.deltas == (Fraction(1, 8), Fraction(1, 16)) and scene.ms == (2, 4, 8)
     assert scene.problems[0].bc == "mixed" and scene.a == 1 and scene.b == 2
