@@ -8,15 +8,12 @@ and MSCM, the variable horizon of eq. 26 for VHCM).
 from __future__ import annotations
 
 import json
+from functools import lru_cache
 
 from symbolic.numbers import fraction_str
 
 from .cases import Case, grid_sizes, manufactured_solution, run_case, solve_reference
 from .options import SOLVE_OPTIONS
-
-
-def _exact_str(value) -> str:
-    return fraction_str(value)
 
 
 def parse_solve_args(args) -> tuple[list[Case], dict]:
@@ -44,12 +41,18 @@ def modeling_error_fields(case: Case, delta_max: float) -> dict:
     """
     if case.method == "FDM" or not manufactured_solution(case.solution, case.E).is_polynomial:
         return {"v_max": None, "relative_error": None}
-    from symbolic.modeling_error import modeling_error
-    err = modeling_error(case.length, case.a, case.b, case.delta, case.solution, case.bc,
-                         horizon="variable" if case.method == "VHCM" else "constant", E=case.E)
-    v = float(err.v_max)
-    return {"v_max": v, "v_max_exact": str(err.v_max),
+    exact_v = _v_max(case.length, case.a, case.b, case.delta, case.solution, case.bc,
+                     "variable" if case.method == "VHCM" else "constant", case.E)
+    v = float(exact_v)
+    return {"v_max": v, "v_max_exact": str(exact_v),
             "relative_error": abs(delta_max - v) / abs(v) if v != 0 else None}
+
+
+@lru_cache(maxsize=256)
+def _v_max(length, a, b, delta, solution, bc, horizon, E):
+    """Exact v_max (section 3.2), once per configuration: it does not depend on m."""
+    from symbolic.modeling_error import modeling_error
+    return modeling_error(length, a, b, delta, solution, bc, horizon=horizon, E=E).v_max
 
 
 def result_record(result, with_vmax: bool = True) -> dict:
@@ -75,8 +78,8 @@ def result_record(result, with_vmax: bool = True) -> dict:
     elif case.arithmetic == "float64":
         record["delta_method"] = case.delta_method
     if exact:
-        record["delta_max_exact"] = _exact_str(result.delta_max)
-        record["max_error_vs_solution_exact"] = _exact_str(result.max_error)
+        record["delta_max_exact"] = fraction_str(result.delta_max)
+        record["max_error_vs_solution_exact"] = fraction_str(result.max_error)
     if with_vmax:
         record.update(modeling_error_fields(case, record["delta_max"]))
     return record
