@@ -49,7 +49,7 @@ import scipy.linalg.lapack as lapack
 
 DELTA_METHODS = ("stable", "naive")
 # Rows per block of DDBanded.residual (the temporaries of one block stay in the CPU cache).
-RESIDUAL_CHUNK = 8192
+RESIDUAL_CHUNK = 16384
 # Threads of DDBanded.residual on disjoint row blocks (numpy releases the GIL inside each block
 # operation; the result does not depend on it). 1: on the 2-CPU project machine two threads were
 # 5 % slower at 10⁶ (the blocks are too short to amortise the GIL hand-over).
@@ -147,6 +147,35 @@ def dd_from_values(values) -> tuple[np.ndarray, np.ndarray]:
     return np.array([p[0] for p in pairs], dtype=float), np.array([p[1] for p in pairs], dtype=float)
 
 
+def _run_plan(ab_hi: np.ndarray, ab_lo: np.ndarray | None, lower: int, upper: int, low_of: dict | None = None) -> list:
+    """The runs of :meth:`DDBanded._diagonals`; with ``ab_lo`` None the low part of a run is
+    ``low_of[hi]`` (valid when the high part determines the low one)."""
+    n, plan = ab_hi.shape[1], []
+    for d in range(lower + upper + 1):
+        shift = d - upper
+        j0, j1 = max(0, -shift), min(n, n - shift)
+        if j0 >= j1:
+            continue
+        hi = ab_hi[d, j0:j1]
+        change = hi[1:] != hi[:-1]
+        if ab_lo is not None:
+            lo = ab_lo[d, j0:j1]
+            if lo.any():
+                change |= lo[1:] != lo[:-1]
+        change = np.flatnonzero(change) + 1
+        bounds = np.concatenate(([0], change, [j1 - j0]))
+        for s, t in zip(bounds[:-1].tolist(), bounds[1:].tolist()):
+            a = float(hi[s])
+            if a == 0.0:
+                continue
+            low = float(ab_lo[d, j0 + s]) if ab_lo is not None else float(low_of.get(a, 0.0))
+            exact = abs(np.frexp(a)[0]) == 0.5
+            plan.append((j0 + s + shift, t - s, j0 + s, a, low,
+                         None if exact else tuple(float(v) for v in _split(a))))
+    plan.sort(key=lambda run: run[0])
+    return plan
+
+
 @dataclass
 class DDBanded:
     """A banded matrix in double-double, solve_banded layout ``ab[upper + i - j, j] = A[i, j]``."""
@@ -169,27 +198,7 @@ class DDBanded:
         is None where hi is ± a power of two (then hi·x is exact in float: the finite-difference
         rows for binary h and E)."""
         if self._split is None:
-            n, plan = self.size, []
-            for d in range(self.lower + self.upper + 1):
-                shift = d - self.upper
-                j0, j1 = max(0, -shift), min(n, n - shift)
-                if j0 >= j1:
-                    continue
-                hi, lo = self.hi[d, j0:j1], self.lo[d, j0:j1]
-                change = hi[1:] != hi[:-1]
-                if lo.any():
-                    change |= lo[1:] != lo[:-1]
-                change = np.flatnonzero(change) + 1
-                bounds = np.concatenate(([0], change, [j1 - j0]))
-                for s, t in zip(bounds[:-1].tolist(), bounds[1:].tolist()):
-                    a = float(hi[s])
-                    if a == 0.0:
-                        continue
-                    exact = abs(np.frexp(a)[0]) == 0.5
-                    plan.append((j0 + s + shift, t - s, j0 + s, a, float(lo[s]),
-                                 None if exact else tuple(float(v) for v in _split(a))))
-            plan.sort(key=lambda run: run[0])
-            self._split = plan
+            self._split = _run_plan(self.hi, self.lo, self.lower, self.upper)
         return self._split
 
     def residual(self, bh: np.ndarray, bl: np.ndarray, xh: np.ndarray, xl: np.ndarray):
@@ -221,6 +230,7 @@ class DDBanded:
 
     def _residual_blocks(self, plan, starts, acc, comp, xh, xl) -> None:
         n, chunk = self.size, RESIDUAL_CHUNK
+        has_xl = bool(xl.any())         # x = xh exactly (the first step of a refinement): no a·xl terms
         need_split = any(run[5] is not None for run in plan)
         # Row blocks of RESIDUAL_CHUNK rows, all runs within a block: the temporaries stay in
         # cache (numpy otherwise streams ~20 full-length temporaries per diagonal through memory).
@@ -239,7 +249,7 @@ class DDBanded:
                 j1 = j0 + i1 - i0
                 b = xh[j0:j1]
                 p = b * a
-                e = xl[j0:j1] * a
+                e = xl[j0:j1] * a if has_xl else None
                 if split is not None:
                     ah, al = split
                     bh_, bl_ = xsh[j0 - x0:j1 - x0], xsl[j0 - x0:j1 - x0]
@@ -248,9 +258,15 @@ class DDBanded:
                     t += bl_ * ah
                     t += bh_ * al
                     t += bl_ * al
-                    e += t
+                    if e is None:
+                        e = t
+                    else:
+                        e += t
                 if lo:
-                    e += b * lo
+                    if e is None:
+                        e = b * lo
+                    else:
+                        e += b * lo
                 s0 = acc[i0:i1]
                 t = s0 - p
                 bb = t - s0
@@ -258,7 +274,8 @@ class DDBanded:
                 np.subtract(s0, q, out=q)
                 bb += p
                 q -= bb
-                q -= e
+                if e is not None:
+                    q -= e
                 s0[...] = t
                 comp[i0:i1] += q
 
@@ -269,16 +286,39 @@ class DDBanded:
         return _quick_two_sum(-s, -c)
 
 
-def dd_matrix(kernel, n1: int, nd: int, n2: int, h, E, K) -> DDBanded:
+def dd_matrix(kernel, n1: int, nd: int, n2: int, h, E, K, out: np.ndarray | None = None) -> DDBanded:
     """The kernel's matrix with its exact entries (``values(..., exact=Fraction)``) as double-doubles.
 
     ``h``, ``E`` and ``K`` = κδ²/2 are exact rationals; only the few distinct entry values are
     handled as Fractions, the band itself is filled by the kernel's vectorised ``banded``.
+
+    ``out``, if given, is a band the same kernel's ``banded`` already filled for the same sizes
+    (the float64 matrix, no longer needed once it is factored): the high parts are written over
+    it in place (``banded`` assigns every position of the pattern whatever the value, so ``out``
+    becomes exactly the ``hi`` band) and no second band is allocated. When moreover every
+    distinct high part has one low part, the run plan of :meth:`DDBanded.residual` is read off
+    the ``hi`` band alone and the ``lo`` band is not built (``lo`` is then None).
     """
     one, h, E, K = Fraction(1), Fraction(h), Fraction(E), Fraction(K)
     hi, lo = dd_from_values(kernel.values(one, E, h, K, Fraction))
     lower, upper = kernel.bands(n1, nd, n2)
     shape = (lower + upper + 1, kernel.size(n1, nd, n2))
+    if out is not None:
+        if out.shape != shape or out.dtype != np.float64:
+            raise ValueError(f"out must be a float64 band of shape {shape}")
+        kernel.banded(n1, nd, n2, hi, out)
+        low_of = {}
+        for a, b in zip(hi.tolist(), lo.tolist()):
+            if low_of.setdefault(a, b) != b and not (a == 0.0 and b == 0.0):
+                low_of = None
+                break
+        if low_of is not None:
+            A = DDBanded(out, None, lower, upper)
+            A._split = _run_plan(out, None, lower, upper, low_of)
+            return A
+        ab_lo = np.zeros(shape)
+        kernel.banded(n1, nd, n2, lo, ab_lo)
+        return DDBanded(out, ab_lo, lower, upper)
     ab_hi, ab_lo = np.zeros(shape), np.zeros(shape)
     kernel.banded(n1, nd, n2, hi, ab_hi)
     kernel.banded(n1, nd, n2, lo, ab_lo)
@@ -407,28 +447,47 @@ def refine(lu, A: DDBanded, b: tuple, offset: tuple | None = None,
 
 def refined_solve(kernel, n1: int, nd: int, n2: int, h, E, K, ab_float: np.ndarray,
                   b: tuple, offset: tuple | None = None, tol: float = 2.0 ** -100, lu=None,
-                  x0: np.ndarray | None = None) -> Refinement:
-    """Assemble the double-double matrix, factor the float one (unless ``lu`` is given), refine
-    (see :func:`refine`). The factors are ``numeric.solve.SegmentedLU`` (tridiagonal runs + banded core)."""
-    A = dd_matrix(kernel, n1, nd, n2, h, E, K)
+                  x0: np.ndarray | None = None, overwrite_ab: bool = False) -> Refinement:
+    """Factor the float matrix (unless ``lu`` is given), assemble the double-double one, refine
+    (see :func:`refine`). The factors are ``numeric.solve.SegmentedLU`` (tridiagonal runs + banded core).
+
+    ``overwrite_ab=True`` lets the double-double matrix take over ``ab_float`` (filled by the same
+    kernel for the same sizes) for its high parts (:func:`dd_matrix` ``out``): no second band is
+    allocated; ``ab_float`` then holds the double-double high parts, not the float matrix.
+    """
     if lu is None:
         x0 = None                        # x0 is only valid with the caller's factors
         from .solve import SegmentedLU
-        lu = SegmentedLU(np.asarray(ab_float, dtype=float), A.lower, A.upper)
+        lu = SegmentedLU(np.asarray(ab_float, dtype=float), *kernel.bands(n1, nd, n2))
+    out = ab_float if overwrite_ab and isinstance(ab_float, np.ndarray) and ab_float.dtype == np.float64 else None
+    A = dd_matrix(kernel, n1, nd, n2, h, E, K, out=out)
     return refine(lu, A, b, offset, tol=tol, x0=x0)
 
 
 def stable_delta(kernel, sizes: tuple[int, int, int], h, E, K, ab_float: np.ndarray, b: tuple,
-                 u_fdm: tuple[np.ndarray, np.ndarray], lu=None) -> tuple[np.ndarray, Refinement]:
+                 u_fdm: tuple[np.ndarray, np.ndarray], lu=None,
+                 overwrite_ab: bool = False) -> tuple[np.ndarray, Refinement]:
     """Δ on the grid (float) from the correction D of ``U = P u_F + D`` (module docstring).
 
     ``u_fdm`` is the refined FDM solution on the grid as (hi, lo); ``b`` the coupled load vector
     in double-double (:func:`dd_rhs`); ``ab_float`` the float64 banded matrix of the method;
-    ``lu`` optional float factors of it (reused from the float solve).
+    ``lu`` optional float factors of it (reused from the float solve); ``overwrite_ab`` as in
+    :func:`refined_solve`.
     """
+    if lu is None:
+        from .solve import SegmentedLU
+        lu = SegmentedLU(np.asarray(ab_float, dtype=float), *kernel.bands(*sizes))
+    out = ab_float if overwrite_ab and isinstance(ab_float, np.ndarray) and ab_float.dtype == np.float64 else None
+    A = dd_matrix(kernel, *sizes, h, E, K, out=out)
     nodes = copy_nodes(kernel, *sizes)
     offset = (u_fdm[0][nodes], u_fdm[1][nodes])
-    ref = refined_solve(kernel, *sizes, h, E, K, ab_float, b, offset, tol=CORRECTION_TOL, lu=lu)
+    del nodes
+    # b − A P u_F here (as refine would with ``offset``), so that b, P u_F and the node map are
+    # freed before the refinement's vectors are allocated (peak memory at 10⁷ unknowns).
+    r0 = A.residual(b[0], b[1], *offset)
+    del offset, b
+    ref = refine(lu, A, r0, None, tol=CORRECTION_TOL)
+    del r0, A
     gh = kernel.to_grid(*sizes, ref.hi)
     gl = kernel.to_grid(*sizes, ref.lo)
     return gh + gl, ref

@@ -371,7 +371,7 @@ def solve_reference(case: Case) -> Reference:
     def refine():
         ref = stable.refined_solve(system.kernel, *sizes, h, E, E, system.ab,
                                    _load_vector_dd(system.kernel, sizes, data), lu=lu, x0=x0,
-                                   tol=stable.REFERENCE_TOL)
+                                   tol=stable.REFERENCE_TOL, overwrite_ab=True)
         hi, lo = stable.two_sum(system.to_grid(ref.hi), system.to_grid(ref.lo))
         return hi, lo, ref.info()
 
@@ -406,9 +406,9 @@ def _stable_delta(case: Case, sizes, system, reference: Reference, timings: dict
     t0 = time.perf_counter()
     if reference.u_lo is None:
         raise ValueError("the reference was not refined: solve it with solve_reference in float64")
-    b = _load_vector_dd(system.kernel, sizes, reference.loads)
-    d, ref = stable.stable_delta(system.kernel, sizes, case.h, case.E, case.E * case.kappa_factor, system.ab, b,
-                                 reference.u_dd, lu=lu)
+    d, ref = stable.stable_delta(system.kernel, sizes, case.h, case.E, case.E * case.kappa_factor, system.ab,
+                                 _load_vector_dd(system.kernel, sizes, reference.loads),   # freed inside
+                                 reference.u_dd, lu=lu, overwrite_ab=True)
     timings["refine"] = time.perf_counter() - t0
     info = ref.info()
     info["reference"] = reference.refinement
@@ -431,12 +431,12 @@ def run_case(case: Case, reference: Reference | None = None) -> CaseResult:
     with _precision(case):
         stable_path = case.arithmetic == "float64" and case.delta_method != "naive"
         factors = [] if stable_path else None
+        if stable_path:                 # the lazy reference refinement, as its own stage; first, so
+            pending = reference.ensure_refined()    # the FDM band and factors are freed before the
+            if pending:                             # coupled ones are allocated (peak memory)
+                timings["reference_refine"] = timings.get("reference_refine", 0.0) + pending
         system, u_cm = _solve_method(case, case.method, sizes, reference.loads, timings, factors=factors,
                                      need_solution=not stable_path)
-        if stable_path:                 # the lazy reference refinement, as its own stage
-            pending = reference.ensure_refined()
-            if pending:
-                timings["reference_refine"] = timings.get("reference_refine", 0.0) + pending
         u_fdm = None
         t0 = time.perf_counter()
         if case.arithmetic != "float64":
