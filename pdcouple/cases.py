@@ -32,7 +32,7 @@ from numeric import delta as stable
 from numeric.solve import SEGMENT_MIN_SIZE, SegmentedLU
 from numeric.delta import DELTA_METHODS, delta as delta_of, max_abs, signed_max
 from symbolic.errors import InputError
-from symbolic.layouts import BCS, METHODS, VARIANTS, build_layout, check_sizes, dof_count
+from symbolic.layouts import build_layout, check_sizes, dof_count
 from symbolic.numbers import fraction_str
 
 ARITHMETICS = ("float64", "exact", "mpmath")
@@ -118,21 +118,18 @@ def _on_grid(value: Fraction, h: Fraction, argument: str, name: str) -> int:
 
 
 def grid_sizes(case: Case) -> tuple[int, int, int]:
-    """(n1, nd, n2) of eq. (30), after checking every rule the method's layout imposes."""
-    if case.method not in METHODS:
-        raise InputError("--method", f"unknown method {case.method!r}; choose from {', '.join(METHODS)}")
-    if case.bc not in BCS:
-        raise InputError("--bc", f"unknown boundary condition {case.bc!r}; choose from {', '.join(BCS)}")
-    if case.variant not in VARIANTS:
-        raise InputError("--variant", f"unknown variant {case.variant!r}; choose from {', '.join(VARIANTS)}")
+    """(n1, nd, n2) of eq. (30), after checking every rule the method's layout imposes.
+
+    ``build_layout`` checks the method, BC, variant and m; ``check_sizes`` the rules derived from
+    the layout (symbolic.layouts.size_rules).
+    """
+    layout = build_layout(case.method, case.bc, case.m, case.variant)
     if case.delta_method not in DELTA_METHODS:
         raise InputError("--delta-method", f"unknown value {case.delta_method!r}; choose from {', '.join(DELTA_METHODS)}")
-    if case.m < 1:
-        raise InputError("--m", f"m = δ/h must be an integer ≥ 1, got {case.m}")
+    low, high = (Fraction(bound) for bound in FLOAT_RANGE)
     for value, argument in ((case.length, "--length"), (case.delta, "--delta"), (case.E, "--E")):
         if value <= 0:
             raise InputError(argument, f"must be positive, got {fraction_str(value)}")
-        low, high = (Fraction(bound) for bound in FLOAT_RANGE)
         if case.arithmetic == "float64" and not low <= value <= high:
             shown = fraction_str(value) if len(fraction_str(value)) <= 40 else ("≈ 0" if value < low else "too large")
             raise InputError(argument, f"must lie in [{FLOAT_RANGE[0]:g}, {FLOAT_RANGE[1]:g}] for float64 arithmetic, "
@@ -154,9 +151,6 @@ def grid_sizes(case: Case) -> tuple[int, int, int]:
             raise InputError("--b", f"the overlap [b, b + δ] must lie in the bar: b = {fraction_str(case.b)} must be "
                                     f"≤ ℓ − δ = {fraction_str(case.length - case.delta)} for {case.method}")
     sizes = (n1, nb - n1, n - nb)
-    if n < 3 and case.bc == "mixed":
-        raise InputError("--delta", "the Neumann row needs at least 4 grid nodes (ℓ ≥ 3h)")
-    layout = build_layout(case.method, case.bc, case.m, case.variant)
     check_sizes(layout, *sizes)
     check_unknowns(dof_count(layout, *sizes), case.arithmetic, what=f"{case.method} with h = {fraction_str(h)}:")
     return sizes

@@ -264,7 +264,16 @@ class SizeRule:
     def holds(self, sizes: tuple[int, int, int]) -> bool:
         return sum(c * s for c, s in zip(self.coeffs, sizes)) >= self.bound
 
+    @property
+    def argument(self) -> str:
+        """The CLI argument the rule concerns: the whole bar is a matter of the spacing h = δ/m."""
+        if self.coeffs == (1, 1, 1):
+            return "--delta"
+        return {0: "--a", 1: "--b", 2: "--b"}[next(i for i, c in enumerate(self.coeffs) if c)]
+
     def describe(self, m: int) -> str:
+        if self.coeffs == (1, 1, 1):
+            return f"ℓ ≥ {_in_delta(self.bound, m)}"
         if sum(1 for c in self.coeffs if c) == 1:
             i = next(i for i, c in enumerate(self.coeffs) if c)
             lhs = SIZE_NAMES[i]
@@ -319,8 +328,7 @@ def check_sizes(layout: Layout, n1: int, nd: int, n2: int) -> None:
     sizes = (n1, nd, n2)
     for rule in size_rules(layout):
         if not rule.holds(sizes):
-            argument = {0: "--a", 1: "--b", 2: "--b"}[next(i for i, c in enumerate(rule.coeffs) if c)]
-            raise InputError(argument, f"{layout.method} with m = {layout.m} needs {rule.describe(layout.m)} "
+            raise InputError(rule.argument, f"{layout.method} with m = {layout.m} needs {rule.describe(layout.m)} "
                                        f"({rule.reason})")
 
 
