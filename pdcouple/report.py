@@ -100,7 +100,7 @@ def run_solve(args) -> int:
     references = {}
     records = []
     for case in cases:
-        key = (case.delta, case.m, case.arithmetic)
+        key = (case.h, case.arithmetic)      # the reference depends on the grid only, not on δ or m
         fresh = key not in references
         if fresh:
             references[key] = solve_reference(case)
