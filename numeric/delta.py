@@ -391,22 +391,58 @@ class Refinement:
     def iterations(self) -> int:
         return len(self.corrections)
 
+    @property
+    def error_bound(self) -> float:
+        """An upper estimate of the remaining absolute error of x: the last correction. Past it the
+        error is ρ times smaller while refinement contracts, and of its size once the correction is
+        at the noise floor of the double-double residual (eps²·|A||x| propagated through A⁻¹), which
+        no stopping rule sees in advance."""
+        return self.corrections[-1] if self.corrections else float("inf")
+
     def info(self) -> dict:
         return {"iterations": self.iterations, "converged": self.converged,
                 "last_correction": self.corrections[-1] if self.corrections else None}
 
 
+def _accumulate(xh: np.ndarray, xl: np.ndarray, d: np.ndarray) -> tuple[float, float]:
+    """x += d in double-double, in place (TwoSum of the high parts, the error and x's low part
+    renormalised by QuickTwoSum), by row blocks that stay in the CPU cache; returns
+    (max |d|, max |x_hi|) from the same pass. ``d`` is used as scratch."""
+    size = scale = 0.0
+    for c0 in range(0, xh.size, RESIDUAL_CHUNK):
+        c1 = min(xh.size, c0 + RESIDUAL_CHUNK)
+        a, b, lo = xh[c0:c1], d[c0:c1], xl[c0:c1]
+        if b.size:
+            size = max(size, float(b.max()), -float(b.min()))
+        s = a + b
+        bb = s - a
+        e = s - bb
+        np.subtract(a, e, out=e)
+        np.subtract(b, bb, out=b)
+        e += b
+        e += lo
+        np.add(s, e, out=a)
+        np.subtract(a, s, out=bb)
+        np.subtract(e, bb, out=lo)
+        if a.size:
+            scale = max(scale, float(a.max()), -float(a.min()))
+    return size, scale
+
+
 def refine(lu, A: DDBanded, b: tuple, offset: tuple | None = None,
-           max_iter: int = 12, tol: float = 2.0 ** -100, x0: np.ndarray | None = None) -> Refinement:
+           max_iter: int = 12, tol: float = 2.0 ** -100, x0: np.ndarray | None = None,
+           floor: float = 0.0) -> Refinement:
     """Solve A (offset + x) = b for x by iterative refinement with double-double residuals.
 
     ``lu`` is any factorization with ``solve(rhs)`` (:class:`BandedLU`, ``numeric.solve.SegmentedLU``).
-    Stops when max|correction| ≤ tol · max|x|, or when the next correction, extrapolated from the
+    The target is max(tol · max|x|, floor): ``floor`` is an absolute accuracy below which x need
+    not go (for the correction of :func:`stable_delta`, the accuracy of the reference it corrects).
+    Stops when max|correction| ≤ target, or when the next correction, extrapolated from the
     observed contraction ρ = |d_k| / |d_(k-1)| < 1/2 (refinement converges linearly with
-    ρ ≈ eps·cond), would be: ρ·|d_k| ≤ tol · max|x| (then no residual is evaluated for a step
-    that could not change x by more than tol). Also stops when a correction no longer shrinks by
+    ρ ≈ eps·cond), would be: ρ·|d_k| ≤ target (then no residual is evaluated for a step
+    that could not change x by more than the target). Also stops when a correction no longer shrinks by
     half (stagnation: eps·cond(A) too large; ``converged`` is then True only if the correction is
-    already below 2^-60 · max|x|, i.e. x is still far more accurate than a float64 solve).
+    already below max(2^-60 · max|x|, floor), i.e. x is still far more accurate than a float64 solve).
 
     ``x0``, if given, must be ``lu.solve(b_hi + b_lo)`` (the float solve already done by the
     caller with the same factors, offset None): it is taken as the first step instead of solving again.
@@ -420,23 +456,20 @@ def refine(lu, A: DDBanded, b: tuple, offset: tuple | None = None,
     previous = np.inf
     for step in range(max_iter):
         d = lu.solve(rh + rl) if step or x0 is None else np.array(x0, dtype=float)
+        del rh, rl
         if not np.all(np.isfinite(d)):
             raise np.linalg.LinAlgError("refinement produced a non-finite correction")
-        if step == 0:
-            xh, xl = d, np.zeros_like(d)
-        else:
-            sh, se = two_sum(xh, d)
-            xh, xl = _quick_two_sum(sh, se + xl)
-        size = float(np.max(np.abs(d), initial=0.0))
-        scale = float(np.max(np.abs(xh), initial=0.0))
+        size, scale = _accumulate(xh, xl, d)
+        del d
         result.corrections.append(size)
-        if size <= tol * scale or scale == 0.0:
+        target = max(tol * scale, floor)
+        if size <= target or scale == 0.0:
             result.converged = True
             break
         if size > 0.5 * previous:
-            result.converged = size <= 2.0 ** -60 * scale
+            result.converged = size <= max(2.0 ** -60 * scale, floor)
             break
-        if previous < np.inf and size * (size / previous) <= tol * scale:
+        if previous < np.inf and size * (size / previous) <= target:
             result.converged = True
             break
         previous = size
@@ -466,13 +499,15 @@ def refined_solve(kernel, n1: int, nd: int, n2: int, h, E, K, ab_float: np.ndarr
 
 def stable_delta(kernel, sizes: tuple[int, int, int], h, E, K, ab_float: np.ndarray, b: tuple,
                  u_fdm: tuple[np.ndarray, np.ndarray], lu=None,
-                 overwrite_ab: bool = False) -> tuple[np.ndarray, Refinement]:
+                 overwrite_ab: bool = False, reference_error: float = 0.0) -> tuple[np.ndarray, Refinement]:
     """Δ on the grid (float) from the correction D of ``U = P u_F + D`` (module docstring).
 
     ``u_fdm`` is the refined FDM solution on the grid as (hi, lo); ``b`` the coupled load vector
     in double-double (:func:`dd_rhs`); ``ab_float`` the float64 banded matrix of the method;
     ``lu`` optional float factors of it (reused from the float solve); ``overwrite_ab`` as in
-    :func:`refined_solve`.
+    :func:`refined_solve`. ``reference_error`` is the absolute accuracy of ``u_fdm`` (the last
+    correction of its refinement, :attr:`Refinement.error_bound`): Δ = to_grid(D) − (error of u_F), so D
+    is refined to max(CORRECTION_TOL · |D|, reference_error) and no further.
     """
     if lu is None:
         from .solve import SegmentedLU
@@ -486,7 +521,7 @@ def stable_delta(kernel, sizes: tuple[int, int, int], h, E, K, ab_float: np.ndar
     # freed before the refinement's vectors are allocated (peak memory at 10⁷ unknowns).
     r0 = A.residual(b[0], b[1], *offset)
     del offset, b
-    ref = refine(lu, A, r0, None, tol=CORRECTION_TOL)
+    ref = refine(lu, A, r0, None, tol=CORRECTION_TOL, floor=reference_error)
     del r0, A
     gh = kernel.to_grid(*sizes, ref.hi)
     gl = kernel.to_grid(*sizes, ref.lo)

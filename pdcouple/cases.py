@@ -402,7 +402,8 @@ def _stable_delta(case: Case, sizes, system, reference: Reference, timings: dict
         raise ValueError("the reference was not refined: solve it with solve_reference in float64")
     d, ref = stable.stable_delta(system.kernel, sizes, case.h, case.E, case.E * case.kappa_factor, system.ab,
                                  _load_vector_dd(system.kernel, sizes, reference.loads),   # freed inside
-                                 reference.u_dd, lu=lu, overwrite_ab=True)
+                                 reference.u_dd, lu=lu, overwrite_ab=True,
+                                 reference_error=reference.refinement["last_correction"] or 0.0)
     timings["refine"] = time.perf_counter() - t0
     info = ref.info()
     info["reference"] = reference.refinement
