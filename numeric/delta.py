@@ -94,6 +94,7 @@ def max_abs(values: np.ndarray):
 
 # --- double-double arithmetic by error-free transformations (Dekker 1971, Knuth TAOCP 4.2.2) ---
 _SPLITTER = 134217729.0  # 2**27 + 1
+EPS = 2.0 ** -53
 
 
 def two_sum(a, b):
@@ -176,6 +177,73 @@ def _run_plan(ab_hi: np.ndarray, ab_lo: np.ndarray | None, lower: int, upper: in
     return plan
 
 
+def _add(e, t):
+    if e is None:
+        return t
+    e += t
+    return e
+
+
+def _product_error(b: np.ndarray, a: float, split: tuple, bh: np.ndarray, bl: np.ndarray) -> np.ndarray:
+    """a·b − fl(a·b), exactly (Dekker's TwoProduct), from the splits of a and of b = bh + bl."""
+    ah, al = split
+    t = bh * ah
+    t -= b * a
+    t += bl * ah
+    t += bh * al
+    t += bl * al
+    return t
+
+
+def _dot2_subtract(s0: np.ndarray, c0: np.ndarray, p: np.ndarray, e) -> None:
+    """s0 + c0 −= p + e in place: TwoSum of s0 − p into s0, its error minus e added to c0."""
+    t = s0 - p
+    bb = t - s0
+    q = t - bb
+    np.subtract(s0, q, out=q)
+    bb += p
+    q -= bb
+    if e is not None:
+        q -= e
+    s0[...] = t
+    c0 += q
+
+
+def _pair_runs(plan: list) -> tuple[list, list]:
+    """Split a run plan into (singles, pairs): where the diagonals +k and −k carry the same value
+    on the same rows (the symmetric peridynamic and finite-difference stencils), the two runs
+    become one pair (first row, length, k, hi, lo, split), evaluated as a·(x[i+k] + x[i−k]) with
+    the sum taken exactly (TwoSum): one product per row instead of two. The rest stay single."""
+    pieces = {id(run): [(run[0], run[0] + run[1])] for run in plan}
+    pairs = []
+    by_key: dict = {}
+    for run in plan:
+        by_key.setdefault((run[2] - run[0], run[3], run[4]), []).append(run)
+    for (shift, a, lo), ups in by_key.items():
+        if shift <= 0:
+            continue
+        for up in ups:
+            for down in by_key.get((-shift, a, lo), []):
+                r0 = max(up[0], down[0])
+                r1 = min(up[0] + up[1], down[0] + down[1])
+                if r1 - r0 <= 0:
+                    continue
+                pairs.append((r0, r1 - r0, shift, a, lo, up[5]))
+                for run in (up, down):
+                    rest = []
+                    for s0, s1 in pieces[id(run)]:
+                        rest += [iv for iv in ((s0, min(s1, r0)), (max(s0, r1), s1)) if iv[1] > iv[0]]
+                    pieces[id(run)] = rest
+    singles = []
+    for run in plan:
+        shift = run[2] - run[0]
+        for s0, s1 in pieces[id(run)]:
+            singles.append((s0, s1 - s0, s0 + shift, run[3], run[4], run[5]))
+    singles.sort(key=lambda run: run[0])
+    pairs.sort(key=lambda run: run[0])
+    return singles, pairs
+
+
 @dataclass
 class DDBanded:
     """A banded matrix in double-double, solve_banded layout ``ab[upper + i - j, j] = A[i, j]``."""
@@ -190,7 +258,7 @@ class DDBanded:
     def size(self) -> int:
         return self.hi.shape[1]
 
-    def _diagonals(self) -> list:
+    def _diagonals(self) -> tuple[list, list]:
         """The nonzero entries of the band as runs of one constant value along a diagonal (read
         off the assembled band, computed once): the kernels fill each diagonal by slices of a few
         distinct values, so a diagonal is a handful of runs, each restricted to where it is
@@ -198,7 +266,7 @@ class DDBanded:
         is None where hi is ± a power of two (then hi·x is exact in float: the finite-difference
         rows for binary h and E)."""
         if self._split is None:
-            self._split = _run_plan(self.hi, self.lo, self.lower, self.upper)
+            self._split = _pair_runs(_run_plan(self.hi, self.lo, self.lower, self.upper))
         return self._split
 
     def residual(self, bh: np.ndarray, bl: np.ndarray, xh: np.ndarray, xl: np.ndarray):
@@ -229,9 +297,10 @@ class DDBanded:
         return acc, comp
 
     def _residual_blocks(self, plan, starts, acc, comp, xh, xl) -> None:
+        singles, pairs = plan
         n, chunk = self.size, RESIDUAL_CHUNK
         has_xl = bool(xl.any())         # x = xh exactly (the first step of a refinement): no a·xl terms
-        need_split = any(run[5] is not None for run in plan)
+        need_split = any(run[5] is not None for run in singles)
         # Row blocks of RESIDUAL_CHUNK rows, all runs within a block: the temporaries stay in
         # cache (numpy otherwise streams ~20 full-length temporaries per diagonal through memory).
         for c0 in starts:
@@ -239,7 +308,7 @@ class DDBanded:
             if need_split:              # the split of x on the columns this block of rows touches
                 x0 = max(0, c0 - self.lower)
                 xsh, xsl = _split(xh[x0:min(n, c1 + self.upper)])
-            for r0, length, col, a, lo, split in plan:
+            for r0, length, col, a, lo, split in singles:
                 if r0 >= c1:
                     break
                 i0, i1 = max(c0, r0), min(c1, r0 + length)
@@ -248,36 +317,34 @@ class DDBanded:
                 j0 = col + i0 - r0
                 j1 = j0 + i1 - i0
                 b = xh[j0:j1]
-                p = b * a
                 e = xl[j0:j1] * a if has_xl else None
                 if split is not None:
-                    ah, al = split
-                    bh_, bl_ = xsh[j0 - x0:j1 - x0], xsl[j0 - x0:j1 - x0]
-                    t = bh_ * ah
-                    t -= p
-                    t += bl_ * ah
-                    t += bh_ * al
-                    t += bl_ * al
-                    if e is None:
-                        e = t
-                    else:
-                        e += t
+                    e = _add(e, _product_error(b, a, split, xsh[j0 - x0:j1 - x0], xsl[j0 - x0:j1 - x0]))
                 if lo:
-                    if e is None:
-                        e = b * lo
-                    else:
-                        e += b * lo
-                s0 = acc[i0:i1]
-                t = s0 - p
-                bb = t - s0
-                q = t - bb
-                np.subtract(s0, q, out=q)
-                bb += p
-                q -= bb
-                if e is not None:
-                    q -= e
-                s0[...] = t
-                comp[i0:i1] += q
+                    e = _add(e, b * lo)
+                _dot2_subtract(acc[i0:i1], comp[i0:i1], b * a, e)
+            for r0, length, k, a, lo, split in pairs:
+                if r0 >= c1:
+                    break
+                i0, i1 = max(c0, r0), min(c1, r0 + length)
+                if i0 >= i1:
+                    continue
+                up, down = xh[i0 + k:i1 + k], xh[i0 - k:i1 - k]
+                b = up + down               # TwoSum: b + err == x[i+k] + x[i-k] exactly
+                bb = b - up
+                err = b - bb
+                np.subtract(up, err, out=err)
+                np.subtract(down, bb, out=bb)
+                err += bb
+                if has_xl:
+                    err += xl[i0 + k:i1 + k]
+                    err += xl[i0 - k:i1 - k]
+                e = err * a
+                if split is not None:
+                    e += _product_error(b, a, split, *_split(b))
+                if lo:
+                    e += b * lo
+                _dot2_subtract(acc[i0:i1], comp[i0:i1], b * a, e)
 
     def matvec(self, xh: np.ndarray, xl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """A · (xh + xl) in double-double (normalised), by :meth:`residual` with b = 0."""
@@ -314,7 +381,7 @@ def dd_matrix(kernel, n1: int, nd: int, n2: int, h, E, K, out: np.ndarray | None
                 break
         if low_of is not None:
             A = DDBanded(out, None, lower, upper)
-            A._split = _run_plan(out, None, lower, upper, low_of)
+            A._split = _pair_runs(_run_plan(out, None, lower, upper, low_of))
             return A
         ab_lo = np.zeros(shape)
         kernel.banded(n1, nd, n2, lo, ab_lo)
@@ -386,22 +453,29 @@ class Refinement:
     lo: np.ndarray
     corrections: list = field(default_factory=list)
     converged: bool = False
+    noise: float = 0.0
 
     @property
     def iterations(self) -> int:
         return len(self.corrections)
 
     @property
-    def error_bound(self) -> float:
-        """An upper estimate of the remaining absolute error of x: the last correction. Past it the
-        error is ρ times smaller while refinement contracts, and of its size once the correction is
-        at the noise floor of the double-double residual (eps²·|A||x| propagated through A⁻¹), which
-        no stopping rule sees in advance."""
-        return self.corrections[-1] if self.corrections else float("inf")
+    def error(self) -> float:
+        """Estimated remaining absolute error of x (max norm). Converged: the next correction
+        extrapolated from the last contraction, or the noise floor if larger. Otherwise (a
+        correction that stopped shrinking by half): the last correction."""
+        c = self.corrections
+        if not c:
+            return float("inf")
+        if not self.converged:
+            return c[-1]
+        contraction = min(1.0, c[-1] / c[-2]) if len(c) > 1 and c[-2] > 0 else 1.0
+        return max(c[-1] * contraction, self.noise)
 
     def info(self) -> dict:
         return {"iterations": self.iterations, "converged": self.converged,
-                "last_correction": self.corrections[-1] if self.corrections else None}
+                "last_correction": self.corrections[-1] if self.corrections else None,
+                "error": self.error, "noise": self.noise}
 
 
 def _accumulate(xh: np.ndarray, xl: np.ndarray, d: np.ndarray) -> tuple[float, float]:
@@ -429,14 +503,30 @@ def _accumulate(xh: np.ndarray, xl: np.ndarray, d: np.ndarray) -> tuple[float, f
     return size, scale
 
 
+def noise_floor(lu, low: np.ndarray, seed: int = 0) -> float:
+    """How accurately refinement with :meth:`DDBanded.residual` can determine x: max |A⁻¹ n|
+    for a noise n_i = ± eps·|c_i| with random signs, c the low accumulator of a residual.
+
+    The residual's error is the rounding of that accumulator (Dot2's eps²·|A||x| term: c holds
+    the TwoSum errors, each about eps·|A||x|), independent from row to row; its effect on x is
+    A⁻¹ of it, which one float solve of a random-sign instance gives to within a small factor
+    (measured: the corrections at the floor are 0.2–5 times this estimate). Deterministic
+    (fixed ``seed``)."""
+    signs = np.where(np.random.default_rng(seed).random(low.size) < 0.5, -EPS, EPS)
+    e = lu.solve(signs * np.abs(low))
+    return float(np.max(np.abs(e))) if np.all(np.isfinite(e)) else 0.0
+
+
 def refine(lu, A: DDBanded, b: tuple, offset: tuple | None = None,
            max_iter: int = 12, tol: float = 2.0 ** -100, x0: np.ndarray | None = None,
-           floor: float = 0.0) -> Refinement:
+           floor: float = 0.0, estimate_noise: bool = False) -> Refinement:
     """Solve A (offset + x) = b for x by iterative refinement with double-double residuals.
 
     ``lu`` is any factorization with ``solve(rhs)`` (:class:`BandedLU`, ``numeric.solve.SegmentedLU``).
-    The target is max(tol · max|x|, floor): ``floor`` is an absolute accuracy below which x need
-    not go (for the correction of :func:`stable_delta`, the accuracy of the reference it corrects).
+    The target is max(tol · max|x|, floor, noise): ``floor`` is an absolute accuracy below which
+    x need not go (for the correction of :func:`stable_delta`, the accuracy of the reference it
+    corrects); with ``estimate_noise`` the :func:`noise_floor` of the first residual, below which
+    the residual cannot see (it is then ``Refinement.noise``).
     Stops when max|correction| ≤ target, or when the next correction, extrapolated from the
     observed contraction ρ = |d_k| / |d_(k-1)| < 1/2 (refinement converges linearly with
     ρ ≈ eps·cond), would be: ρ·|d_k| ≤ target (then no residual is evaluated for a step
@@ -462,7 +552,7 @@ def refine(lu, A: DDBanded, b: tuple, offset: tuple | None = None,
         size, scale = _accumulate(xh, xl, d)
         del d
         result.corrections.append(size)
-        target = max(tol * scale, floor)
+        target = max(tol * scale, floor, result.noise)
         if size <= target or scale == 0.0:
             result.converged = True
             break
@@ -474,13 +564,16 @@ def refine(lu, A: DDBanded, b: tuple, offset: tuple | None = None,
             break
         previous = size
         rh, rl = A.residual(r0[0], r0[1], xh, xl)
+        if estimate_noise and step == 0:
+            result.noise = noise_floor(lu, rl)
     result.hi, result.lo = xh, xl
     return result
 
 
 def refined_solve(kernel, n1: int, nd: int, n2: int, h, E, K, ab_float: np.ndarray,
                   b: tuple, offset: tuple | None = None, tol: float = 2.0 ** -100, lu=None,
-                  x0: np.ndarray | None = None, overwrite_ab: bool = False) -> Refinement:
+                  x0: np.ndarray | None = None, overwrite_ab: bool = False,
+                  estimate_noise: bool = False) -> Refinement:
     """Factor the float matrix (unless ``lu`` is given), assemble the double-double one, refine
     (see :func:`refine`). The factors are ``numeric.solve.SegmentedLU`` (tridiagonal runs + banded core).
 
@@ -494,7 +587,7 @@ def refined_solve(kernel, n1: int, nd: int, n2: int, h, E, K, ab_float: np.ndarr
         lu = SegmentedLU(np.asarray(ab_float, dtype=float), *kernel.bands(n1, nd, n2))
     out = ab_float if overwrite_ab and isinstance(ab_float, np.ndarray) and ab_float.dtype == np.float64 else None
     A = dd_matrix(kernel, n1, nd, n2, h, E, K, out=out)
-    return refine(lu, A, b, offset, tol=tol, x0=x0)
+    return refine(lu, A, b, offset, tol=tol, x0=x0, estimate_noise=estimate_noise)
 
 
 def stable_delta(kernel, sizes: tuple[int, int, int], h, E, K, ab_float: np.ndarray, b: tuple,
@@ -505,9 +598,9 @@ def stable_delta(kernel, sizes: tuple[int, int, int], h, E, K, ab_float: np.ndar
     ``u_fdm`` is the refined FDM solution on the grid as (hi, lo); ``b`` the coupled load vector
     in double-double (:func:`dd_rhs`); ``ab_float`` the float64 banded matrix of the method;
     ``lu`` optional float factors of it (reused from the float solve); ``overwrite_ab`` as in
-    :func:`refined_solve`. ``reference_error`` is the absolute accuracy of ``u_fdm`` (the last
-    correction of its refinement, :attr:`Refinement.error_bound`): Δ = to_grid(D) − (error of u_F), so D
-    is refined to max(CORRECTION_TOL · |D|, reference_error) and no further.
+    :func:`refined_solve`. ``reference_error`` is the absolute accuracy of ``u_fdm``
+    (:attr:`Refinement.error` of its refinement): Δ = to_grid(D) − (error of u_F), so D is refined
+    to max(CORRECTION_TOL · |D|, reference_error) and no further.
     """
     if lu is None:
         from .solve import SegmentedLU
@@ -521,6 +614,9 @@ def stable_delta(kernel, sizes: tuple[int, int, int], h, E, K, ab_float: np.ndar
     # freed before the refinement's vectors are allocated (peak memory at 10⁷ unknowns).
     r0 = A.residual(b[0], b[1], *offset)
     del offset, b
+    # Normalised (|lo| ≤ eps |hi|): unnormalised, both parts are about eps·|A||u_F| and cancel,
+    # and every residual of the refinement would add the rounding of that large low part.
+    r0 = two_sum(*r0)
     ref = refine(lu, A, r0, None, tol=CORRECTION_TOL, floor=reference_error)
     del r0, A
     gh = kernel.to_grid(*sizes, ref.hi)

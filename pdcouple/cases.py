@@ -365,7 +365,7 @@ def solve_reference(case: Case) -> Reference:
     def refine():
         ref = stable.refined_solve(system.kernel, *sizes, h, E, E, system.ab,
                                    _load_vector_dd(system.kernel, sizes, data), lu=lu, x0=x0,
-                                   tol=stable.REFERENCE_TOL, overwrite_ab=True)
+                                   tol=stable.REFERENCE_TOL, overwrite_ab=True, estimate_noise=True)
         hi, lo = stable.two_sum(system.to_grid(ref.hi), system.to_grid(ref.lo))
         return hi, lo, ref.info()
 
@@ -403,7 +403,7 @@ def _stable_delta(case: Case, sizes, system, reference: Reference, timings: dict
     d, ref = stable.stable_delta(system.kernel, sizes, case.h, case.E, case.E * case.kappa_factor, system.ab,
                                  _load_vector_dd(system.kernel, sizes, reference.loads),   # freed inside
                                  reference.u_dd, lu=lu, overwrite_ab=True,
-                                 reference_error=reference.refinement["last_correction"] or 0.0)
+                                 reference_error=reference.refinement["error"])
     timings["refine"] = time.perf_counter() - t0
     info = ref.info()
     info["reference"] = reference.refinement
