@@ -19,19 +19,23 @@ The stable path (:func:`stable_delta`) never subtracts two large solutions:
    accumulation, :meth:`DDBanded.residual`) with the *exact* matrix entries (each entry is a
    small rational times E/h, E/h², K/h or K/h², rounded to a double-double from its exact
    Fraction value) and adds the float correction ``A⁻¹ r`` to the double-double iterate.
-   ``u_F`` is then known to ~1e-25 relative (:data:`REFERENCE_TOL`), not to eps·cond.
+   ``u_F`` is then known to the noise floor of the residual (:func:`noise_floor`, ~1e-24 … 1e-22
+   relative), not to eps·cond.
 2. The coupled solution is written ``U = P u_F + D``, where ``P`` copies ``u_F`` onto every
    copy of the displacement (the overlaps hold two copies, eq. 32). ``D`` solves
    ``A D = b − A P u_F``; that residual is small (it vanishes on every finite-difference row and on
    the displacement-matching rows, is ``E (pd − d2) u_F = O(δ²)`` on the peridynamic rows and
    O(h³) on the stress-matching rows), and
    it is computed in double-double, so its relative accuracy survives the cancellation. ``D`` is
-   refined the same way to :data:`CORRECTION_TOL` of |D|, and ``Δ = to_grid(D)`` exactly,
-   because ``to_grid(P u_F) = u_F``. Both refinements stop early when the extrapolated next
-   correction is below their tolerance (:func:`refine`).
+   refined the same way to :data:`CORRECTION_TOL` of |D| or to the estimated error of u_F,
+   whichever is larger, and ``Δ = to_grid(D)`` exactly, because ``to_grid(P u_F) = u_F``. Both
+   refinements stop early when the extrapolated next correction is below their target
+   (:func:`refine`).
 
-The error of Δ is then of the order eps·|Δ| plus the effect of rounding the data f_b(x_k), which
-is common to both models and enters Δ only through (S_CM − S_FDM) δf = O(eps·(δ² + h²)·|f|).
+The error of Δ is then of the order eps·|Δ| plus the double-double noise floor of the
+residuals (about 1e-9 of |Δ| at 10⁷ unknowns, far less below) plus the effect of rounding the
+data f_b(x_k), which is common to both models and enters Δ only through
+(S_CM − S_FDM) δf = O(eps·(δ² + h²)·|f|).
 Refinement converges while eps times the row-equilibrated (Skeel) condition number is ≪ 1, not
 the raw 2-norm one: MDCM at δ = 1/2048, m = 8 has cond₂ = 2.7e15 but 3.6e9 after equilibration,
 and converges in 3 + 3 steps. :class:`Refinement` records the history and ``converged`` so a
@@ -57,9 +61,10 @@ RESIDUAL_THREADS = 1
 # The correction D only needs its own float digits: stop at 2^-47 ≈ 7e-15 of |D| ≈ |Δ| (u_FDM goes to
 # 2^-100 |u|). Both stop one step early when the extrapolated next correction is below the tolerance.
 CORRECTION_TOL = 2.0 ** -47
-# The FDM reference: 2^-80 ≈ 8e-25 of |u|, about the accuracy that double-double residuals can
-# deliver at eps²·cond (refinement stagnates there; beyond it steps are wasted).
-REFERENCE_TOL = 2.0 ** -80
+# The FDM reference goes down to the noise floor of its residual (noise_floor, about 1e-24 … 1e-22
+# of |u| from 10⁵ to 10⁷ unknowns): its error enters Δ one to one, and Δ can be 1e-20 of |u|
+# (exp(−50x) on the bar). 2^-100 only caps it where the floor lies below double-double precision.
+REFERENCE_TOL = 2.0 ** -100
 
 
 def delta(u_cm: np.ndarray, u_fdm: np.ndarray) -> np.ndarray:

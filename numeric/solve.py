@@ -152,9 +152,49 @@ def narrow_rows(ab: np.ndarray, lower: int, upper: int) -> np.ndarray:
     return ~wide
 
 
-def _chains(narrow: np.ndarray) -> list[tuple[int, int]]:
+def _chains(narrow: np.ndarray, ab: np.ndarray, upper: int) -> list[tuple[int, int]]:
+    """Maximal runs of tridiagonal rows, each shortened by the rows at its ends that break its
+    symmetry (a Dirichlet row, say, whose only entry is its diagonal), so that a symmetric
+    definite interior gets the LDLᵀ factors of :class:`_TridiagonalFactors`; those end rows join
+    the core."""
     edges = np.flatnonzero(np.diff(np.concatenate(([0], narrow.view(np.int8), [0]))))
-    return [(int(s), int(t)) for s, t in zip(edges[::2], edges[1::2]) if t - s >= SEGMENT_MIN_CHAIN]
+    entry = lambda i, j: ab[upper + i - j, j]                  # A[i, j], |i − j| ≤ 1
+    chains = []
+    for s, t in zip(edges[::2].tolist(), edges[1::2].tolist()):
+        while t - s >= 2 and entry(s, s + 1) != entry(s + 1, s):
+            s += 1
+        while t - s >= 2 and entry(t - 1, t - 2) != entry(t - 2, t - 1):
+            t -= 1
+        if t - s >= SEGMENT_MIN_CHAIN:
+            chains.append((s, t))
+    return chains
+
+
+class _TridiagonalFactors:
+    """LAPACK factors of one tridiagonal run: LDLᵀ (pttrf) when the run is symmetric and definite,
+    as the finite-difference runs are (E/h² · (1, −2, 1), negated to be positive definite), else
+    LU with partial pivoting (gttrf). pttrs costs half of gttrs (no pivots, two arrays)."""
+
+    def __init__(self, dl: np.ndarray, d: np.ndarray, du: np.ndarray):
+        self.sign = -1.0 if d.size and d[0] < 0 else 1.0
+        if np.array_equal(dl, du):
+            pd, pe, info = scipy.linalg.lapack.dpttrf(self.sign * d, self.sign * du)
+            if info == 0:
+                self.kind, self.factors = "pt", (pd, pe)
+                return
+        factors = scipy.linalg.lapack.dgttrf(dl, d, du)
+        if factors[-1] != 0:
+            raise np.linalg.LinAlgError("singular tridiagonal run")
+        self.kind, self.factors = "gt", factors[:-1]
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        if self.kind == "pt":
+            x, info = scipy.linalg.lapack.dpttrs(*self.factors, self.sign * rhs)
+        else:
+            x, info = scipy.linalg.lapack.dgttrs(*self.factors, rhs)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"tridiagonal solve failed with info = {info}")
+        return x
 
 
 class SegmentedLU:
@@ -175,7 +215,7 @@ class SegmentedLU:
     def __init__(self, ab: np.ndarray, lower: int, upper: int):
         n = ab.shape[1]
         self.n, self.lower, self.upper = n, lower, upper
-        chains = _chains(narrow_rows(ab, lower, upper)) if max(lower, upper) < SEGMENT_MIN_CHAIN else []
+        chains = _chains(narrow_rows(ab, lower, upper), ab, upper) if max(lower, upper) < SEGMENT_MIN_CHAIN else []
         self.runs = []
         if chains:
             try:
@@ -218,13 +258,9 @@ class SegmentedLU:
                     block[d, :min(offset, c1 - c0)] = 0.0
                 elif offset < 0:
                     block[d, max(0, c1 - c0 + offset):] = 0.0
-        gttrf, gttrs = scipy.linalg.get_lapack_funcs(("gttrf", "gttrs"), (work,))
         for s, t in chains:
             dl, dd, du = (_diagonal(ab, upper, o, s + (o < 0), t - (o > 0)) for o in (-1, 0, 1))
-            factors = gttrf(dl, dd, du)
-            if factors[-1] != 0:
-                raise np.linalg.LinAlgError(f"singular tridiagonal run {s}..{t - 1}")
-            factors = factors[:-1]
+            factors = _TridiagonalFactors(dl, dd, du)
             # The run's couplings A[s, s - 1] e_0 and A[t - 1, t] e_last to the core columns s - 1
             # and t (absent at the ends of the matrix), solved once: Z = A_CC⁻¹ [couplings].
             links = [col for col in (s - 1, t) if 0 <= col < n]
@@ -234,7 +270,7 @@ class SegmentedLU:
                     rhs[0, c] = _diagonal(ab, upper, -1, s, s + 1)[0]
                 else:
                     rhs[-1, c] = _diagonal(ab, upper, 1, t - 1, t)[0]
-            Z, _ = gttrs(*factors, rhs)
+            Z = factors.solve(rhs)
             # Core rows that touch the run, and the run's columns they touch (A_re).
             rows = np.concatenate((np.arange(max(0, s - upper), s), np.arange(t, min(n, t + lower))))
             rows = rows[in_core[rows]]
@@ -251,11 +287,11 @@ class SegmentedLU:
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         b = np.asarray(b, dtype=float)
-        gttrs, gbtrs = scipy.linalg.get_lapack_funcs(("gttrs", "gbtrs"), (self.lu,))
+        gbtrs, = scipy.linalg.get_lapack_funcs(("gbtrs",), (self.lu,))
         bc = b[self.core].copy()
         partial = []
         for s, t, factors, Z, links, prow, redge, A_re in self.runs:
-            y, _ = gttrs(*factors, b[s:t])
+            y = factors.solve(b[s:t])
             bc[prow] -= A_re @ y[redge]
             partial.append(y)
         xc, info = gbtrs(self.lu, self.lower, self.upper, bc, self.piv)
