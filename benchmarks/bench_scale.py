@@ -120,8 +120,8 @@ def measure(method: str, m: int, n_target: int, delta_method: str, repeat: int, 
                    "assemble_s": t.get("assemble"), "solve_s": t.get("solve"), "refine_s": t.get("refine"),
                    "delta_s": t.get("delta"), "total_s": t.get("total")}
             # The work the chosen Δ path needs: loads, FDM reference, assemble, solve, Δ (which holds
-            # the coupled refinement on the stable path). The reference refinement counts only on the
-            # stable path; pdcouple.cases currently runs it for "naive" too (reported in ref_refine_s).
+            # the coupled refinement on the stable path) and, on the stable path only (the refinement
+            # of the reference is lazy), the reference refinement.
             row["pipeline_s"] = (row["loads_s"] + row["reference_s"] + row["assemble_s"] + row["solve_s"]
                                  + row["delta_s"] + ((row["ref_refine_s"] or 0.0) if delta_method == "stable" else 0.0))
         if best is None or row["pipeline_s"] < best["pipeline_s"]:

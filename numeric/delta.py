@@ -58,8 +58,9 @@ RESIDUAL_CHUNK = 16384
 # operation; the result does not depend on it). 1: on the 2-CPU project machine two threads were
 # 5 % slower at 10⁶ (the blocks are too short to amortise the GIL hand-over).
 RESIDUAL_THREADS = 1
-# The correction D only needs its own float digits: stop at 2^-47 ≈ 7e-15 of |D| ≈ |Δ| (u_FDM goes to
-# 2^-100 |u|). Both stop one step early when the extrapolated next correction is below the tolerance.
+# The correction D only needs its own float digits: stop at 2^-47 ≈ 7e-15 of |D| ≈ |Δ|, or at the
+# reference's error if that is larger. Both stop one step early when the extrapolated next
+# correction is below the target.
 CORRECTION_TOL = 2.0 ** -47
 # The FDM reference goes down to the noise floor of its residual (noise_floor, about 1e-24 … 1e-22
 # of |u| from 10⁵ to 10⁷ unknowns): its error enters Δ one to one, and Δ can be 1e-20 of |u|
@@ -269,7 +270,7 @@ class DDBanded:
         distinct values, so a diagonal is a handful of runs, each restricted to where it is
         nonzero. A run is (first row, length, first column, hi, lo, split of hi or None); the split
         is None where hi is ± a power of two (then hi·x is exact in float: the finite-difference
-        rows for binary h and E)."""
+        rows for binary h and E). Returned as (singles, pairs) by :func:`_pair_runs`."""
         if self._split is None:
             self._split = _pair_runs(_run_plan(self.hi, self.lo, self.lower, self.upper))
         return self._split

@@ -1,7 +1,8 @@
 """Solve banded systems: float64 (LAPACK gbsv), exact rationals, and mpmath at a chosen precision.
 
 * float64: :func:`solve_banded_segmented`: the tridiagonal runs of rows (the finite-difference
-  regions) are factored with LAPACK gttrf/gttrs and condensed onto the banded core (the
+  regions) are factored with LAPACK pttrf (LDLᵀ, where a run is symmetric definite) or gttrf and
+  condensed onto the banded core (the
   peridynamic region and interface rows), which LAPACK gbsv solves with partial pivoting:
   O(N_chain + N_core l (l + u)) time, O(N_core (2l + u + 1)) memory beyond ``ab``.
   Small systems use ``scipy.linalg.solve_banded`` directly. See docs/performance.md.
@@ -153,18 +154,25 @@ def narrow_rows(ab: np.ndarray, lower: int, upper: int) -> np.ndarray:
 
 
 def _chains(narrow: np.ndarray, ab: np.ndarray, upper: int) -> list[tuple[int, int]]:
-    """Maximal runs of tridiagonal rows, each shortened by the rows at its ends that break its
-    symmetry (a Dirichlet row, say, whose only entry is its diagonal), so that a symmetric
+    """Maximal runs of tridiagonal rows, each shortened by up to two rows at either end that break
+    its symmetry (a Dirichlet row, say, whose only entry is its diagonal), so that a symmetric
     definite interior gets the LDLᵀ factors of :class:`_TridiagonalFactors`; those end rows join
-    the core."""
+    the core. A run asymmetric further in keeps its rows (and gets LU factors)."""
     edges = np.flatnonzero(np.diff(np.concatenate(([0], narrow.view(np.int8), [0]))))
-    entry = lambda i, j: ab[upper + i - j, j]                  # A[i, j], |i − j| ≤ 1
+    above = ab[upper - 1] if upper >= 1 else np.zeros(ab.shape[1])      # above[j] = A[j − 1, j]
+    below = ab[upper + 1] if upper + 1 < ab.shape[0] else np.zeros(ab.shape[1])  # below[j] = A[j + 1, j]
+    asymmetric = lambda i: above[i + 1] != below[i]                     # A[i, i + 1] ≠ A[i + 1, i]
     chains = []
-    for s, t in zip(edges[::2].tolist(), edges[1::2].tolist()):
-        while t - s >= 2 and entry(s, s + 1) != entry(s + 1, s):
+    for s0, t0 in zip(edges[::2].tolist(), edges[1::2].tolist()):
+        if t0 - s0 < SEGMENT_MIN_CHAIN:
+            continue
+        s, t = s0, t0
+        while s - s0 < 2 and asymmetric(s):
             s += 1
-        while t - s >= 2 and entry(t - 1, t - 2) != entry(t - 2, t - 1):
+        while t0 - t < 2 and asymmetric(t - 2):
             t -= 1
+        if asymmetric(s) or asymmetric(t - 2):
+            s, t = s0, t0
         if t - s >= SEGMENT_MIN_CHAIN:
             chains.append((s, t))
     return chains
@@ -202,7 +210,8 @@ class SegmentedLU:
 
     The coupled systems are banded with the full width l + u only near the interfaces; the
     finite-difference regions are tridiagonal. Each maximal run C = [s, t) of tridiagonal rows is
-    factored on its own (LAPACK gttrf; it touches the rest only through columns s - 1 and t), and
+    factored on its own (:class:`_TridiagonalFactors`: LAPACK pttrf or gttrf; it touches the rest
+    only through columns s - 1 and t), and
     its Schur complement (block Gaussian elimination) is added to the banded "core" of the
     remaining rows, which keeps the core's band (l, u): only rows within l (u) of the run touch
     its columns. The core, about a third of the unknowns for the paper's geometry, is factored

@@ -1,0 +1,157 @@
+"""The pieces of the cancellation-safe Δ that decide its cost: the paired residual runs, the
+in-place double-double update, the LDLᵀ tridiagonal runs, the noise-floor estimate and the
+stopping rules built on it (numeric.delta, numeric.solve)."""
+from __future__ import annotations
+
+from dataclasses import replace
+from fractions import Fraction
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from numeric import delta as stable
+from numeric.solve import SegmentedLU
+from pdcouple.cases import Case, _load_vector_dd, _solve_method, grid_sizes, kernel, loads, run_case
+
+
+def _system(method, bc, m, delta, solution="x**4", variant="text"):
+    case = Case(method, bc, Fraction(3), Fraction(1), Fraction(2), delta, m, solution, variant=variant)
+    sizes = grid_sizes(case)
+    data = loads(case, sum(grid_sizes(replace(case, method="FDM"))))
+    system, _ = _solve_method(case, method, sizes, data, {})
+    return case, sizes, data, system
+
+
+def _entries(singles, pairs):
+    """{(row, column): (hi, lo)} from a run plan split by ``_pair_runs``."""
+    out = {}
+    for r0, length, col, a, lo, _ in singles:
+        for i in range(r0, r0 + length):
+            assert (i, col + i - r0) not in out
+            out[i, col + i - r0] = (a, lo)
+    for r0, length, k, a, lo, _ in pairs:
+        for i in range(r0, r0 + length):
+            for j in (i + k, i - k):
+                assert (i, j) not in out
+                out[i, j] = (a, lo)
+    return out
+
+
+@pytest.mark.parametrize("method,variant", [("FDM", "text"), ("MDCM", "text"), ("MSCM", "text"),
+                                            ("MSCM", "published"), ("VHCM", "text")])
+@pytest.mark.parametrize("bc", ["mixed", "dirichlet"])
+@pytest.mark.parametrize("m", [1, 2, 5, 8])
+def test_paired_runs_cover_the_band_once(method, variant, bc, m):
+    case, sizes, _, system = _system(method, bc, m, Fraction(m, 40), variant=variant)
+    K = case.E * case.kappa_factor if method != "FDM" else case.E
+    A = stable.dd_matrix(system.kernel, *sizes, case.h, case.E, K)
+    plan = stable._run_plan(A.hi, A.lo, A.lower, A.upper)
+    singles, pairs = stable._pair_runs(plan)
+    assert _entries(singles, pairs) == _entries(plan, [])
+    if method != "FDM" or bc == "dirichlet":
+        assert pairs, "the symmetric stencils give pairs"
+
+
+def test_paired_residual_is_double_double_accurate():
+    case, sizes, _, system = _system("VHCM", "mixed", 6, Fraction(1, 10))
+    A = stable.dd_matrix(system.kernel, *sizes, case.h, case.E, case.E * case.kappa_factor)
+    assert A._diagonals()[1]
+    exact_ab = np.zeros(A.hi.shape, dtype=object)
+    system.kernel.banded(*sizes, np.array(system.kernel.values(Fraction(1), case.E, case.h,
+                                                               case.E * case.kappa_factor, Fraction),
+                                          dtype=object), exact_ab)
+    rng = np.random.default_rng(3)
+    xh = rng.standard_normal(A.size)
+    xl = xh * 2.0 ** -60 * rng.standard_normal(A.size)
+    bh = rng.standard_normal(A.size) * 1e3
+    s, c = A.residual(bh, np.zeros(A.size), xh, xl)
+    for i in range(A.size):
+        exact, scale = Fraction(bh[i]), abs(Fraction(bh[i]))
+        for j in range(max(0, i - A.lower), min(A.size, i + A.upper + 1)):
+            v = exact_ab[A.upper + i - j, j]
+            if v:
+                exact -= v * (Fraction(xh[j]) + Fraction(xl[j]))
+                scale += abs(v * Fraction(xh[j]))
+        assert abs(Fraction(s[i]) + Fraction(c[i]) - exact) <= scale * Fraction(1, 2 ** 103)
+
+
+def test_in_place_update_is_two_sum_then_quick_two_sum():
+    rng = np.random.default_rng(7)
+    n = 3 * stable.RESIDUAL_CHUNK + 5
+    xh = rng.standard_normal(n) * 1e3
+    xl = xh * 2.0 ** -55 * rng.standard_normal(n)
+    d = rng.standard_normal(n) * 1e-4
+    sh, se = stable.two_sum(xh, d)
+    want_h, want_l = stable._quick_two_sum(sh, se + xl)
+    size, scale = stable._accumulate(xh, xl, d.copy())
+    assert np.array_equal(xh, want_h) and np.array_equal(xl, want_l)
+    assert size == np.max(np.abs(d)) and scale == np.max(np.abs(want_h))
+
+
+def test_finite_difference_runs_get_ldlt_and_solve_like_lapack():
+    _, _, _, system = _system("MSCM", "mixed", 8, Fraction(1, 256))
+    lu = SegmentedLU(system.ab, system.lower, system.upper)
+    assert lu.runs and all(run[2].kind == "pt" for run in lu.runs)
+    x = lu.solve(system.rhs)
+    ref = scipy.linalg.solve_banded((system.lower, system.upper), system.ab, system.rhs)
+    assert np.max(np.abs(x - ref)) <= 1e-9 * np.max(np.abs(ref))
+
+
+def test_asymmetric_tridiagonal_run_falls_back_to_lu():
+    n = 3000
+    ab = np.zeros((3, n))
+    ab[0, 1:] = 1.0          # A[i, i + 1]
+    ab[1, :] = -4.0
+    ab[2, :-1] = 2.0         # A[i + 1, i]: not symmetric
+    ab[0, 1], ab[1, 0], ab[2, 0] = 0.0, 1.0, 0.0
+    wide = np.zeros((5, n))
+    wide[1:4] = ab           # padded to a (2, 2) band so that SegmentedLU splits it into runs
+    wide[4, n - 3] = 0.5     # one wide row at the end: the core
+    lu = SegmentedLU(wide, 2, 2)
+    assert lu.runs and lu.runs[0][2].kind == "gt"
+    b = np.arange(n, dtype=float)
+    assert np.allclose(lu.solve(b), scipy.linalg.solve_banded((2, 2), wide, b), rtol=1e-12, atol=0)
+
+
+def test_noise_floor_predicts_where_refinement_stagnates():
+    """Refined well past convergence, the FDM reference's corrections settle at the noise of the
+    double-double residual; the one-solve estimate must be of that size."""
+    case, sizes, data, system = _system("FDM", "mixed", 8, Fraction(8, 3 * 10 ** 5))
+    lu = SegmentedLU(system.ab, system.lower, system.upper)
+    A = stable.dd_matrix(system.kernel, *sizes, case.h, case.E, case.E)
+    b = _load_vector_dd(system.kernel, sizes, data)
+    xh, xl = np.zeros(A.size), np.zeros(A.size)
+    corrections, noise = [], None
+    for step in range(9):
+        rh, rl = A.residual(b[0], b[1], xh, xl)
+        if step == 1:
+            noise = stable.noise_floor(lu, rl)
+        d = lu.solve(rh + rl)
+        corrections.append(stable._accumulate(xh, xl, d)[0])
+    floor = np.median(corrections[-4:])
+    assert 0.05 * noise <= floor <= 20 * noise, (corrections, noise)
+
+
+def test_early_stops_lose_nothing_above_the_noise_floor():
+    """The default stopping (reference to its noise floor, correction to the reference's error)
+    against both refinements run to 2^-100 with no early stop, at δ = 1/2048, m = 8."""
+    case = Case("MSCM", "mixed", Fraction(3), Fraction(1), Fraction(2), Fraction(1, 2048), 8, "x**4")
+    fast = run_case(case)
+    noise = fast.refinement["reference"]["noise"]
+    assert fast.refinement["converged"] and fast.refinement["reference"]["converged"]
+    assert noise > 0
+
+    original = stable.refine
+
+    def to_the_end(*args, **kwargs):
+        kwargs.update(tol=2.0 ** -100, floor=0.0, estimate_noise=False)
+        return original(*args, **kwargs)
+
+    stable.refine = to_the_end
+    try:
+        slow = run_case(case)
+    finally:
+        stable.refine = original
+    assert slow.refinement["iterations"] >= fast.refinement["iterations"]
+    assert np.max(np.abs(fast.delta - slow.delta)) <= 20 * noise + 2.0 ** -45 * abs(slow.delta_max)
