@@ -183,6 +183,17 @@ def _run_plan(ab_hi: np.ndarray, ab_lo: np.ndarray | None, lower: int, upper: in
     return plan
 
 
+def _in_block(runs: list, c0: int, c1: int):
+    """(run, i0, i1) for the runs (sorted by first row) that meet the rows c0..c1−1, and the rows
+    i0..i1−1 where they do."""
+    for run in runs:
+        if run[0] >= c1:
+            break
+        i0, i1 = max(c0, run[0]), min(c1, run[0] + run[1])
+        if i0 < i1:
+            yield run, i0, i1
+
+
 def _add(e, t):
     if e is None:
         return t
@@ -314,12 +325,7 @@ class DDBanded:
             if need_split:              # the split of x on the columns this block of rows touches
                 x0 = max(0, c0 - self.lower)
                 xsh, xsl = _split(xh[x0:min(n, c1 + self.upper)])
-            for r0, length, col, a, lo, split in singles:
-                if r0 >= c1:
-                    break
-                i0, i1 = max(c0, r0), min(c1, r0 + length)
-                if i0 >= i1:
-                    continue
+            for (r0, length, col, a, lo, split), i0, i1 in _in_block(singles, c0, c1):
                 j0 = col + i0 - r0
                 j1 = j0 + i1 - i0
                 b = xh[j0:j1]
@@ -329,12 +335,7 @@ class DDBanded:
                 if lo:
                     e = _add(e, b * lo)
                 _dot2_subtract(acc[i0:i1], comp[i0:i1], b * a, e)
-            for r0, length, k, a, lo, split in pairs:
-                if r0 >= c1:
-                    break
-                i0, i1 = max(c0, r0), min(c1, r0 + length)
-                if i0 >= i1:
-                    continue
+            for (r0, length, k, a, lo, split), i0, i1 in _in_block(pairs, c0, c1):
                 up, down = xh[i0 + k:i1 + k], xh[i0 - k:i1 - k]
                 b = up + down               # TwoSum: b + err == x[i+k] + x[i-k] exactly
                 bb = b - up
