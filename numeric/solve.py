@@ -178,6 +178,26 @@ def _chains(narrow: np.ndarray, ab: np.ndarray, upper: int) -> list[tuple[int, i
     return chains
 
 
+def _row_scale(work: np.ndarray, lower: int, upper: int) -> np.ndarray:
+    """Scale the rows of a band in gbtrf's padded layout (``work[l + u + i − j, j] = A[i, j]``) in
+    place by the powers of two that bring each row's largest |entry| into [1, 2); returns the
+    factors (1 for a zero row)."""
+    n, kv = work.shape[1], lower + upper
+    big = np.zeros(n)
+    for q in range(lower, 2 * lower + upper + 1):
+        off = kv - q                                   # column − row
+        j0, j1 = max(0, off), min(n, n + off)
+        if j1 > j0:
+            np.maximum(big[j0 - off:j1 - off], np.abs(work[q, j0:j1]), out=big[j0 - off:j1 - off])
+    scale = np.ldexp(1.0, np.where(big > 0, 1 - np.frexp(big)[1], 0))
+    for q in range(lower, 2 * lower + upper + 1):
+        off = kv - q
+        j0, j1 = max(0, off), min(n, n + off)
+        if j1 > j0:
+            work[q, j0:j1] *= scale[j0 - off:j1 - off]
+    return scale
+
+
 class _TridiagonalFactors:
     """LAPACK factors of one tridiagonal run: LDLᵀ (pttrf) when the run is symmetric and definite,
     as the finite-difference runs are (E/h² · (1, −2, 1), negated to be positive definite), else
@@ -238,6 +258,12 @@ class SegmentedLU:
         self._factor_core(work)
 
     def _factor_core(self, work: np.ndarray) -> None:
+        """gbtrf of the core (``work`` in its padded layout) after scaling its rows by powers of two
+        (exact) to a largest entry in [1, 2): partial pivoting then compares rows on their own
+        scale. Unscaled, MDCM's displacement rows (entries 1) sit beside peridynamic rows
+        (E/h²), the factors' backward error is relative to the largest rows only, and iterative
+        refinement with them stops contracting near 10⁶ unknowns (numeric.delta)."""
+        self.scale = _row_scale(work, self.lower, self.upper)
         gbtrf, = scipy.linalg.get_lapack_funcs(("gbtrf",), (work,))
         self.lu, self.piv, info = gbtrf(work, self.lower, self.upper, overwrite_ab=True)
         if info > 0:
@@ -297,12 +323,13 @@ class SegmentedLU:
     def solve(self, b: np.ndarray) -> np.ndarray:
         b = np.asarray(b, dtype=float)
         gbtrs, = scipy.linalg.get_lapack_funcs(("gbtrs",), (self.lu,))
-        bc = b[self.core].copy()
+        bc = b[self.core]                       # a copy (fancy indexing)
         partial = []
         for s, t, factors, Z, links, prow, redge, A_re in self.runs:
             y = factors.solve(b[s:t])
             bc[prow] -= A_re @ y[redge]
             partial.append(y)
+        bc *= self.scale
         xc, info = gbtrs(self.lu, self.lower, self.upper, bc, self.piv)
         if info != 0:
             raise np.linalg.LinAlgError(f"gbtrs failed with info = {info}")
