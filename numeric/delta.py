@@ -37,8 +37,9 @@ residuals (about 1e-9 of |Δ| at 10⁷ unknowns, far less below) plus the effect
 data f_b(x_k), which is common to both models and enters Δ only through
 (S_CM − S_FDM) δf = O(eps·(δ² + h²)·|f|).
 Refinement converges while eps times the row-equilibrated (Skeel) condition number is ≪ 1, not
-the raw 2-norm one: MDCM at δ = 1/2048, m = 8 has cond₂ = 2.7e15 but 3.6e9 after equilibration,
-and converges in 3 + 3 steps. :class:`Refinement` records the history and ``converged`` so a
+the raw 2-norm one, since the float factors are computed on row-scaled rows
+(``numeric.solve.SegmentedLU``): MDCM at δ = 1/2048, m = 8 has cond₂ = 2.7e15 but 3.6e9 after
+equilibration, and converges in 3 + 3 steps. :class:`Refinement` records the history and ``converged`` so a
 caller can fall back to exact or mpmath arithmetic.
 
 Main entry points: :func:`delta` (naive), :func:`stable_delta`, :func:`refine`, :func:`dd_matrix`.

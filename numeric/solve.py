@@ -2,8 +2,8 @@
 
 * float64: :func:`solve_banded_segmented`: the tridiagonal runs of rows (the finite-difference
   regions) are factored with LAPACK pttrf (LDLᵀ, where a run is symmetric definite) or gttrf and
-  condensed onto the banded core (the
-  peridynamic region and interface rows), which LAPACK gbsv solves with partial pivoting:
+  condensed onto the banded core (the peridynamic region and interface rows), whose rows are
+  scaled by powers of two and which LAPACK gbtrf/gbtrs then solve with partial pivoting:
   O(N_chain + N_core l (l + u)) time, O(N_core (2l + u + 1)) memory beyond ``ab``.
   Small systems use ``scipy.linalg.solve_banded`` directly. See docs/performance.md.
 * exact: banded Gaussian elimination with row interchanges over python-flint's ``fmpq`` when it is

@@ -155,3 +155,38 @@ def test_early_stops_lose_nothing_above_the_noise_floor():
         stable.refine = original
     assert slow.refinement["iterations"] >= fast.refinement["iterations"]
     assert np.max(np.abs(fast.delta - slow.delta)) <= 20 * noise + 2.0 ** -45 * abs(slow.delta_max)
+
+
+def _large(method, bc, m, cells, variant="text"):
+    solution = "x**4" if bc == "mixed" else "16/81*x**2*(3-x)**2"
+    h = Fraction(1, cells)
+    return Case(method, bc, Fraction(3), Fraction(1), Fraction(2), m * h, m, solution, variant=variant)
+
+
+def _predicted(case):
+    from symbolic.modeling_error import discrete_prediction
+    return float(discrete_prediction(case.length, case.a, case.b, case.delta, case.m, case.solution,
+                                     case.bc, method=case.method, E=case.E).v_max)
+
+
+@pytest.mark.parametrize("bc", ["mixed", "dirichlet"])
+def test_mdcm_refinement_contracts_at_a_million_unknowns(bc):
+    """MDCM's rows differ in scale by E/h² (displacement rows 1, peridynamic rows E/h²): without
+    the row scaling of the core before gbtrf its correction contracted by only ~1e-2 per step at
+    10⁶ unknowns (6 steps) and stagnated from 3·10⁶ on."""
+    case = _large("MDCM", bc, 8, 333334)
+    result = run_case(case)
+    assert result.refinement["converged"] and result.refinement["iterations"] <= 4
+    assert result.delta_max == pytest.approx(_predicted(case), rel=1e-4)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method,variant", [("MDCM", "text"), ("MSCM", "text"), ("MSCM", "published"),
+                                            ("VHCM", "text")])
+@pytest.mark.parametrize("bc", ["mixed", "dirichlet"])
+@pytest.mark.parametrize("m", [2, 8, 32])
+def test_stable_delta_converges_at_three_million_unknowns(method, variant, bc, m):
+    case = _large(method, bc, m, 10 ** 6, variant)
+    result = run_case(case)
+    assert result.refinement["converged"] and result.refinement["reference"]["converged"]
+    assert result.delta_max == pytest.approx(_predicted(case), rel=1e-4)
