@@ -178,24 +178,36 @@ def _chains(narrow: np.ndarray, ab: np.ndarray, upper: int) -> list[tuple[int, i
     return chains
 
 
-def _row_scale(work: np.ndarray, lower: int, upper: int) -> np.ndarray:
-    """Scale the rows of a band in gbtrf's padded layout (``work[l + u + i − j, j] = A[i, j]``) in
-    place by the powers of two that bring each row's largest |entry| into [1, 2); returns the
-    factors (1 for a zero row)."""
-    n, kv = work.shape[1], lower + upper
-    big = np.zeros(n)
-    for q in range(lower, 2 * lower + upper + 1):
-        off = kv - q                                   # column − row
-        j0, j1 = max(0, off), min(n, n + off)
-        if j1 > j0:
-            np.maximum(big[j0 - off:j1 - off], np.abs(work[q, j0:j1]), out=big[j0 - off:j1 - off])
-    scale = np.ldexp(1.0, np.where(big > 0, 1 - np.frexp(big)[1], 0))
-    for q in range(lower, 2 * lower + upper + 1):
-        off = kv - q
-        j0, j1 = max(0, off), min(n, n + off)
-        if j1 > j0:
-            work[q, j0:j1] *= scale[j0 - off:j1 - off]
-    return scale
+def _row_scale(ab: np.ndarray, lower: int, upper: int, c0: int, c1: int) -> np.ndarray:
+    """The powers of two that bring the largest |entry| of the rows c0..c1−1 of a band
+    (solve_banded layout, ``ab[upper + i − j, j] = A[i, j]``) into [1, 2); 1 for a zero row.
+    Read along the contiguous diagonals of ``ab``."""
+    n = ab.shape[1]
+    big = np.zeros(c1 - c0)
+    for d in range(lower + upper + 1):
+        off = upper - d                                # row i has its entry of this diagonal in column i + off
+        i0, i1 = max(c0, -off), min(c1, n - off)
+        if i1 > i0:
+            np.maximum(big[i0 - c0:i1 - c0], np.abs(ab[d, i0 + off:i1 + off]), out=big[i0 - c0:i1 - c0])
+    return np.ldexp(1.0, np.where(big > 0, 1 - np.frexp(big)[1], 0))
+
+
+def _copy_scaled(block: np.ndarray, ab: np.ndarray, c0: int, c1: int, scale: np.ndarray, upper: int,
+                 chunk: int = 1 << 13) -> None:
+    """block[:, j − c0] = the band's column j, each entry times the scale of its row, for the
+    columns j = c0..c1−1; entries whose row lies outside c0..c1−1 become 0. By chunks of columns
+    (a C-order product, then one copy into the Fortran-order block)."""
+    bands = ab.shape[0]
+    pad = bands
+    padded = np.zeros(c1 - c0 + 2 * pad)
+    padded[pad:pad + c1 - c0] = scale
+    for j0 in range(c0, c1, chunk):
+        j1 = min(c1, j0 + chunk)
+        tmp = np.empty((bands, j1 - j0))
+        for d in range(bands):
+            first = j0 - (upper - d) - c0 + pad            # the row of ab[d, j0], in padded
+            np.multiply(ab[d, j0:j1], padded[first:first + j1 - j0], out=tmp[d])
+        block[:, j0 - c0:j1 - c0] = tmp
 
 
 class _TridiagonalFactors:
@@ -254,16 +266,17 @@ class SegmentedLU:
                 self.runs = []                  # a singular run (or no core): factor the whole band
         self.core = np.arange(n)
         work = np.zeros((2 * lower + upper + 1, n), order="F")
-        work[lower:] = ab
+        self.scale = _row_scale(ab, lower, upper, 0, n)
+        _copy_scaled(work[lower:], ab, 0, n, self.scale, upper)
         self._factor_core(work)
 
     def _factor_core(self, work: np.ndarray) -> None:
-        """gbtrf of the core (``work`` in its padded layout) after scaling its rows by powers of two
-        (exact) to a largest entry in [1, 2): partial pivoting then compares rows on their own
-        scale. Unscaled, MDCM's displacement rows (entries 1) sit beside peridynamic rows
-        (E/h²), the factors' backward error is relative to the largest rows only, and iterative
-        refinement with them stops contracting near 10⁶ unknowns (numeric.delta)."""
-        self.scale = _row_scale(work, self.lower, self.upper)
+        """gbtrf of the core (``work`` in its padded layout), whose rows the callers have scaled by
+        powers of two (exact, ``self.scale``) to a largest entry in [1, 2): partial pivoting then
+        compares rows on their own scale. Unscaled, MDCM's displacement rows (entries 1) sit
+        beside peridynamic rows (E/h²), the factors' backward error is relative to the largest
+        rows only, and iterative refinement with them stops contracting near 10⁶ unknowns
+        (numeric.delta)."""
         gbtrf, = scipy.linalg.get_lapack_funcs(("gbtrf",), (work,))
         self.lu, self.piv, info = gbtrf(work, self.lower, self.upper, overwrite_ab=True)
         if info > 0:
@@ -282,17 +295,14 @@ class SegmentedLU:
         # The core in the padded gbtrf layout: work[l + u + pi - pj, pj] = A[core[pi], core[pj]].
         # Core intervals are separated by runs longer than the band, so no entry couples two of
         # them and each copies as one block; entries whose row lies outside it are cleared.
+        # Each row is scaled as it is copied (_row_scale, _copy_scaled).
         work = np.zeros((2 * lower + upper + 1, core.size), order="F")
+        self.scale = np.ones(core.size)
         edges = np.flatnonzero(np.diff(np.concatenate(([0], in_core.view(np.int8), [0]))))
-        for c0, c1 in zip(edges[::2], edges[1::2]):
-            block = work[lower:, pos[c0]:pos[c0] + c1 - c0]
-            block[:] = ab[:, c0:c1]
-            for d in range(lower + upper + 1):
-                offset = upper - d                  # row = column - offset
-                if offset > 0:
-                    block[d, :min(offset, c1 - c0)] = 0.0
-                elif offset < 0:
-                    block[d, max(0, c1 - c0 + offset):] = 0.0
+        for c0, c1 in zip(edges[::2].tolist(), edges[1::2].tolist()):
+            scale = _row_scale(ab, lower, upper, c0, c1)
+            self.scale[pos[c0]:pos[c0] + c1 - c0] = scale
+            _copy_scaled(work[lower:, pos[c0]:pos[c0] + c1 - c0], ab, c0, c1, scale, upper)
         for s, t in chains:
             dl, dd, du = (_diagonal(ab, upper, o, s + (o < 0), t - (o > 0)) for o in (-1, 0, 1))
             factors = _TridiagonalFactors(dl, dd, du)
@@ -315,7 +325,7 @@ class SegmentedLU:
             A_re = np.where(inside, ab[np.clip(upper - off, 0, lower + upper), edge[None, :]], 0.0)
             corr = A_re @ Z[edge - s]                                 # rows × links
             for c, col in enumerate(links):
-                work[lower + upper + pos[rows] - pos[col], pos[col]] -= corr[:, c]
+                work[lower + upper + pos[rows] - pos[col], pos[col]] -= corr[:, c] * self.scale[pos[rows]]
             self.runs.append((s, t, factors, Z, links, pos[rows], edge - s, A_re))
         self.core = core
         self._factor_core(work)
