@@ -292,10 +292,10 @@ class SegmentedLU:
             raise np.linalg.LinAlgError("no banded core")
         pos = np.full(n, -1, dtype=np.int64)
         pos[core] = np.arange(core.size)
-        # The core in the padded gbtrf layout: work[l + u + pi - pj, pj] = A[core[pi], core[pj]].
-        # Core intervals are separated by runs longer than the band, so no entry couples two of
-        # them and each copies as one block; entries whose row lies outside it are cleared.
-        # Each row is scaled as it is copied (_row_scale, _copy_scaled).
+        # The core in the padded gbtrf layout: work[l + u + pi - pj, pj] = s_pi A[core[pi], core[pj]],
+        # s the row scale. Core intervals are separated by runs longer than the band, so no entry
+        # couples two of them and each copies as one block (_copy_scaled, which clears the
+        # entries whose row lies outside the block).
         work = np.zeros((2 * lower + upper + 1, core.size), order="F")
         self.scale = np.ones(core.size)
         edges = np.flatnonzero(np.diff(np.concatenate(([0], in_core.view(np.int8), [0]))))
