@@ -55,10 +55,6 @@ import scipy.linalg.lapack as lapack
 DELTA_METHODS = ("stable", "naive")
 # Rows per block of DDBanded.residual (the temporaries of one block stay in the CPU cache).
 RESIDUAL_CHUNK = 16384
-# Threads of DDBanded.residual on disjoint row blocks (numpy releases the GIL inside each block
-# operation; the result does not depend on it). 1: on the 2-CPU project machine two threads were
-# 5 % slower at 10⁶ (the blocks are too short to amortise the GIL hand-over).
-RESIDUAL_THREADS = 1
 # The correction D only needs its own float digits: stop at 2^-47 ≈ 7e-15 of |D| ≈ |Δ|, or at the
 # reference's error if that is larger. Both stop one step early when the extrapolated next
 # correction is below the target.
@@ -120,26 +116,6 @@ def _split(a):
     t = _SPLITTER * a
     hi = t - (t - a)
     return hi, a - hi
-
-
-def two_prod(a, b):
-    """p + e == a · b exactly, p = fl(a · b) (no overflow for |a|, |b| < 2**996)."""
-    p = a * b
-    ah, al = _split(a)
-    bh, bl = _split(b)
-    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
-
-
-def dd_add(ah, al, bh, bl):
-    s, e = two_sum(ah, bh)
-    t, f = two_sum(al, bl)
-    s, e = _quick_two_sum(s, e + t)
-    return _quick_two_sum(s, e + f)
-
-
-def dd_mul(ah, al, bh, bl):
-    p, e = two_prod(ah, bh)
-    return _quick_two_sum(p, e + (ah * bl + al * bh))
 
 
 def dd_from_fraction(value) -> tuple[float, float]:
@@ -270,7 +246,7 @@ class DDBanded:
     lo: np.ndarray
     lower: int
     upper: int
-    _split: tuple | None = field(default=None, repr=False)
+    _plan: tuple | None = field(default=None, repr=False)
 
     @property
     def size(self) -> int:
@@ -283,9 +259,9 @@ class DDBanded:
         nonzero. A run is (first row, length, first column, hi, lo, split of hi or None); the split
         is None where hi is ± a power of two (then hi·x is exact in float: the finite-difference
         rows for binary h and E). Returned as (singles, pairs) by :func:`_pair_runs`."""
-        if self._split is None:
-            self._split = _pair_runs(_run_plan(self.hi, self.lo, self.lower, self.upper))
-        return self._split
+        if self._plan is None:
+            self._plan = _pair_runs(_run_plan(self.hi, self.lo, self.lower, self.upper))
+        return self._plan
 
     def residual(self, bh: np.ndarray, bl: np.ndarray, xh: np.ndarray, xl: np.ndarray):
         """b − A · x for double-doubles b = bh + bl and x = xh + xl, vectorised along each diagonal
@@ -300,28 +276,13 @@ class DDBanded:
         """
         acc = np.array(bh, dtype=float)
         comp = np.array(bl, dtype=float)
-        plan = self._diagonals()
-        n, chunk = self.size, RESIDUAL_CHUNK
-        starts = range(0, n, chunk)
-        workers = min(RESIDUAL_THREADS, len(starts) // 8)
-        if workers > 1:
-            # Disjoint row ranges, each row computed exactly as in one thread (bit-identical).
-            from concurrent.futures import ThreadPoolExecutor
-            parts = [starts[k::workers] for k in range(workers)]
-            with ThreadPoolExecutor(workers) as pool:
-                list(pool.map(lambda blocks: self._residual_blocks(plan, blocks, acc, comp, xh, xl), parts))
-        else:
-            self._residual_blocks(plan, starts, acc, comp, xh, xl)
-        return acc, comp
-
-    def _residual_blocks(self, plan, starts, acc, comp, xh, xl) -> None:
-        singles, pairs = plan
+        singles, pairs = self._diagonals()
         n, chunk = self.size, RESIDUAL_CHUNK
         has_xl = bool(xl.any())         # x = xh exactly (the first step of a refinement): no a·xl terms
         need_split = any(run[5] is not None for run in singles)
         # Row blocks of RESIDUAL_CHUNK rows, all runs within a block: the temporaries stay in
         # cache (numpy otherwise streams ~20 full-length temporaries per diagonal through memory).
-        for c0 in starts:
+        for c0 in range(0, n, chunk):
             c1 = min(n, c0 + chunk)
             if need_split:              # the split of x on the columns this block of rows touches
                 x0 = max(0, c0 - self.lower)
@@ -353,12 +314,7 @@ class DDBanded:
                 if lo:
                     e += b * lo
                 _dot2_subtract(acc[i0:i1], comp[i0:i1], b * a, e)
-
-    def matvec(self, xh: np.ndarray, xl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """A · (xh + xl) in double-double (normalised), by :meth:`residual` with b = 0."""
-        zero = np.zeros(self.size)
-        s, c = self.residual(zero, zero, xh, xl)
-        return _quick_two_sum(-s, -c)
+        return acc, comp
 
 
 def dd_matrix(kernel, n1: int, nd: int, n2: int, h, E, K, out: np.ndarray | None = None) -> DDBanded:
@@ -389,7 +345,7 @@ def dd_matrix(kernel, n1: int, nd: int, n2: int, h, E, K, out: np.ndarray | None
                 break
         if low_of is not None:
             A = DDBanded(out, None, lower, upper)
-            A._split = _pair_runs(_run_plan(out, None, lower, upper, low_of))
+            A._plan = _pair_runs(_run_plan(out, None, lower, upper, low_of))
             return A
         ab_lo = np.zeros(shape)
         kernel.banded(n1, nd, n2, lo, ab_lo)

@@ -393,10 +393,8 @@ class CaseResult:
 
 
 def _stable_delta(case: Case, sizes, system, reference: Reference, timings: dict, lu=None):
-    """Δ by the correction D = U − P u_FDM (numeric.delta.stable_delta), and u_CM = u_FDM + Δ."""
-    pending = reference.ensure_refined()
-    if pending:
-        timings["reference_refine"] = timings.get("reference_refine", 0.0) + pending
+    """Δ by the correction D = U − P u_FDM (numeric.delta.stable_delta), and u_CM = u_FDM + Δ.
+    ``run_case`` has refined the reference before the coupled system was assembled."""
     t0 = time.perf_counter()
     if reference.u_lo is None:
         raise ValueError("the reference was not refined: solve it with solve_reference in float64")

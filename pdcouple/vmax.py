@@ -59,15 +59,6 @@ def run_vmax(args: dict) -> dict:
                        args.get("bc") or "mixed", profile or horizon, args.get("E") or "1")
 
 
-def format_vmax(report: dict) -> str:
-    """A short human-readable form of :func:`run_vmax`'s result."""
-    lines = [f"v_max = {report['v_max']} (≈ {report['v_max_float']}) at x = {report['x_max']}"
-             f"  [set {report['x_max_set']}]",
-             f"v_min = {report['v_min']} (≈ {report['v_min_float']}) at x = {report['x_min']}",
-             f"v(x) = {report['v']}", f"valid for: {report['valid_for']}"]
-    return "\n".join(lines)
-
-
 def add_taylor_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     parser.add_argument("--operator", required=True, help="one of " + ", ".join(TAYLOR_OPERATORS))
     parser.add_argument("--order", default="4", help="keep terms up to (small parameter)**order")
