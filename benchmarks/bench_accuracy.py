@@ -4,9 +4,7 @@ Two problems on the Table-1 bar (ℓ = 3, a = 1, b = 2, E = 1, mixed BC):
 
 * ``x**4`` — the modeling-error problem of section 6.2.1; error = |Δ_max − v_max|, v_max the
   closed form of ``symbolic.modeling_error`` for the horizon profile of the method (constant for
-  MDCM/MSCM, variable, eq. 26, for VHCM). If that module cannot be imported the script falls
-  back to eq. (20) / (70), v_max = (λδ²/48)(b² − a²) [− (λ/36)(a + b)δ³ for VHCM], λ = u'''' = 24,
-  and labels the rows ``v_max_source = fallback``. The relative E_r of eq. (67) is reported
+  MDCM/MSCM, variable, eq. 26, for VHCM). The relative E_r of eq. (67) is reported
   beside it; it does not go to zero with δ at fixed m, so a front on E_r would only pick
   coincidences such as MDCM δ = 1/8, m = 4.
 * ``sin(x)`` — a non-polynomial solution; error = max_k |u_CM(x_k) − u(x_k)| (FDM included).
@@ -30,7 +28,7 @@ from fractions import Fraction
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import A, B, LENGTH, ROOT, add_common_args, fmt, make_case, markdown_table, write_results  # noqa: E402
+from _common import A, B, LENGTH, ROOT, add_common_args, make_case, markdown_table, write_results  # noqa: E402
 
 METHODS = ("FDM", "MDCM", "MSCM", "VHCM")
 PROBLEMS = ("x**4", "sin(x)")
@@ -43,18 +41,10 @@ DOCS_PAGE = ROOT / "docs" / "performance.md"
 BEGIN, END = "<!-- accuracy-table:begin -->", "<!-- accuracy-table:end -->"
 
 
-def v_max(method: str, delta: Fraction) -> tuple[float, str]:
-    """v_max of eq. (20)/(70) for u = x⁴ with the method's horizon profile, and where it came from."""
-    horizon = "variable" if method == "VHCM" else "constant"
-    try:
-        from symbolic.modeling_error import modeling_error
-        return float(modeling_error(LENGTH, A, B, delta, "x**4", "mixed", horizon=horizon).v_max), "modeling_error"
-    except ImportError:
-        lam = 24
-        v = Fraction(lam, 48) * delta ** 2 * (B ** 2 - A ** 2)
-        if horizon == "variable":
-            v -= Fraction(lam, 36) * (A + B) * delta ** 3
-        return float(v), "fallback"
+def v_max(method: str, delta: Fraction) -> float:
+    """v_max of eq. (20)/(70) for u = x⁴ with the method's horizon profile (symbolic.modeling_error)."""
+    from symbolic.modeling_error import horizon_of, modeling_error
+    return float(modeling_error(LENGTH, A, B, delta, "x**4", "mixed", horizon=horizon_of(method)).v_max)
 
 
 def run_point(method: str, problem: str, delta: Fraction, m: int, arithmetic: str) -> dict:
@@ -72,10 +62,10 @@ def run_point(method: str, problem: str, delta: Fraction, m: int, arithmetic: st
     row = {"method": method, "problem": problem, "delta": str(delta), "m": m, "arithmetic": arithmetic,
            "dofs": res.dofs, "time_s": wall}
     if problem == "x**4":
-        v, source = v_max(method, delta)
-        gap = abs(float(res.delta_max) - v)
-        row |= {"delta_max": float(res.delta_max), "v_max": v, "v_max_source": source,
-                "error": gap, "E_r": gap / abs(v), "error_kind": "|Δmax − vmax|"}
+        from symbolic.modeling_error import relative_error
+        v = v_max(method, delta)
+        row |= {"delta_max": float(res.delta_max), "v_max": v, "error": abs(float(res.delta_max) - v),
+                "E_r": relative_error(res.delta_max, v), "error_kind": "|Δmax − vmax|"}
     else:
         row |= {"error": float(res.max_error), "error_kind": "max|u_CM − u|"}
     return row
@@ -216,10 +206,9 @@ def main(argv=None) -> int:
     csv_path, json_path = write_results(name, rows, args.out, {"command": " ".join(sys.argv)})
     png = DOCS_PNG if args.docs else args.out / f"{name}.png"
     plot(rows, png)
-    cols = ["problem", "method", "delta", "m", "arithmetic", "dofs", "time_s", "error", "E_r", "roundoff",
-            "v_max_source"]
+    cols = ["problem", "method", "delta", "m", "arithmetic", "dofs", "time_s", "error", "E_r", "roundoff"]
     full = markdown_table(rows, cols, ["problem", "method", "δ", "m", "arithmetic", "N", "time s", "error", "E_r",
-                                       "round-off", "v_max from"])
+                                       "round-off"])
     table = front_table(rows)
     (args.out / f"{name}.md").write_text(f"# Accuracy against time (all points)\n\n{full}\n\n# Front\n\n{table}\n")
     print("## Accuracy against time: the front\n")

@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import (RESULTS, add_common_args, delta_for_unknowns, fit_exponent, make_case,  # noqa: E402
+from _common import (add_common_args, delta_for_unknowns, fit_exponent, make_case,  # noqa: E402
                      markdown_table, peak_rss_mb, run_child, write_results)
 
 METHODS = ("FDM", "MDCM", "MSCM", "VHCM")

@@ -354,6 +354,12 @@ class SegmentedLU:
         return x
 
 
+def uses_segmented(ab: np.ndarray, lower: int, upper: int) -> bool:
+    """Whether :func:`solve_banded_segmented` factors this band with :class:`SegmentedLU`: at least
+    SEGMENT_MIN_SIZE unknowns and wider than tridiagonal (else one LAPACK gbsv/gtsv call is faster)."""
+    return ab.shape[1] >= SEGMENT_MIN_SIZE and max(lower, upper) > 1
+
+
 def solve_banded_segmented(ab: np.ndarray, lower: int, upper: int, b: np.ndarray) -> np.ndarray:
     """Solve A x = b, A in the solve_banded layout, with :class:`SegmentedLU`.
 
@@ -361,7 +367,7 @@ def solve_banded_segmented(ab: np.ndarray, lower: int, upper: int, b: np.ndarray
     right-hand sides go to ``scipy.linalg.solve_banded`` directly. ``ab`` is not modified.
     """
     b = np.asarray(b, dtype=float)
-    if ab.shape[1] < SEGMENT_MIN_SIZE or b.ndim != 1 or max(lower, upper) <= 1:
+    if b.ndim != 1 or not uses_segmented(ab, lower, upper):
         return scipy.linalg.solve_banded((lower, upper), ab, b, check_finite=False)
     return SegmentedLU(ab, lower, upper).solve(b)
 

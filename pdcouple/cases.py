@@ -29,7 +29,7 @@ import numpy as np
 
 from numeric import assemble, load_kernel, shipped_kernel, solve
 from numeric import delta as stable
-from numeric.solve import SEGMENT_MIN_SIZE, SegmentedLU
+from numeric.solve import SegmentedLU, uses_segmented
 from numeric.delta import DELTA_METHODS, delta as delta_of, max_abs, signed_max
 from symbolic.errors import InputError
 from symbolic.layouts import build_layout, check_sizes, dof_count
@@ -274,8 +274,7 @@ def _solve_method(case: Case, method: str, sizes, data: Loads, timings: dict, pr
                       case.arithmetic, case.kappa_factor if method != "FDM" else 1)
     t1 = time.perf_counter()
     lu = x = None
-    if factors is not None and case.arithmetic == "float64" and system.ab.shape[1] >= SEGMENT_MIN_SIZE \
-            and max(system.lower, system.upper) > 1:
+    if factors is not None and case.arithmetic == "float64" and uses_segmented(system.ab, system.lower, system.upper):
         lu = SegmentedLU(system.ab, system.lower, system.upper)
         x = lu.solve(system.rhs) if need_solution else None
     else:

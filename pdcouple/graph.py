@@ -32,6 +32,7 @@ import time
 from dataclasses import dataclass
 from fractions import Fraction
 
+from symbolic.modeling_error import horizon_of, relative_error as relative_error_float
 from symbolic.numbers import fraction_str
 
 from . import studies
@@ -54,11 +55,6 @@ class Key:
 
 def key(kind: str, **params) -> Key:
     return Key(kind, tuple(params.items()))
-
-
-def horizon_of(method: str) -> str:
-    """The horizon profile whose v(x) Δ approximates: eq. (26) for VHCM, constant otherwise."""
-    return "variable" if method == "VHCM" else "constant"
 
 
 class Builders:
@@ -165,8 +161,7 @@ def relative_error(delta_max, v_max) -> dict:
         value = abs(sp.Rational(delta_max.numerator, delta_max.denominator) - v_max) / abs(v_max) if v_max else None
         return {"value": float(value) if value is not None else None,
                 "exact": str(value) if value is not None else None}
-    v = float(v_max)
-    return {"value": abs(float(delta_max) - v) / abs(v) if v else None}
+    return {"value": relative_error_float(delta_max, v_max)}
 
 
 def assemble_matrix(scene: Scene, k: Key):

@@ -41,11 +41,9 @@ def modeling_error_fields(case: Case, delta_max: float) -> dict:
     """
     if case.method == "FDM" or not manufactured_solution(case.solution, case.E).is_polynomial:
         return {"v_max": None, "relative_error": None}
-    exact_v = _v_max(case.length, case.a, case.b, case.delta, case.solution, case.bc,
-                     "variable" if case.method == "VHCM" else "constant", case.E)
-    v = float(exact_v)
-    return {"v_max": v, "v_max_exact": str(exact_v),
-            "relative_error": abs(delta_max - v) / abs(v) if v != 0 else None}
+    from symbolic.modeling_error import horizon_of, relative_error
+    exact_v = _v_max(case.length, case.a, case.b, case.delta, case.solution, case.bc, horizon_of(case.method), case.E)
+    return {"v_max": float(exact_v), "v_max_exact": str(exact_v), "relative_error": relative_error(delta_max, exact_v)}
 
 
 @lru_cache(maxsize=256)

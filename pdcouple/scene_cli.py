@@ -109,12 +109,13 @@ def _markdown(header: list[str], rows: list[list]) -> str:
 
 def paper_table(scene, results: dict) -> str:
     """Tables 1–3 of the paper: per (δ, m) Δ_max and E_r per method, and v_max per δ."""
+    from symbolic.modeling_error import horizon_of
     dmax, rel, vmax = {}, {}, {}
     for rec in results.get("delta_max", []) + results.get("relative_error", []):
         dmax[(rec["right"], rec["delta"], rec["m"], rec["method"])] = rec["delta_max"]
     for rec in results.get("relative_error", []):
         rel[(rec["right"], rec["delta"], rec["m"], rec["method"])] = rec["relative_error"]
-        vmax[(rec["right"], rec["delta"], "variable" if rec["method"] == "VHCM" else "constant")] = rec["v_max"]
+        vmax[(rec["right"], rec["delta"], horizon_of(rec["method"]))] = rec["v_max"]
     for rec in results.get("v_max", []):
         vmax[(rec["right"], rec["delta"], rec["horizon"])] = rec["v_max"]
     methods = scene.methods
@@ -130,7 +131,7 @@ def paper_table(scene, results: dict) -> str:
                 rows.append([ds, m] + [dmax.get((p.right, ds, m, me)) for me in methods]
                             + ([rel.get((p.right, ds, m, me)) for me in methods] if rel else []))
             if vmax:
-                rows.append([ds, "v_max"] + [vmax.get((p.right, ds, "variable" if me == "VHCM" else "constant"))
+                rows.append([ds, "v_max"] + [vmax.get((p.right, ds, horizon_of(me)))
                                              for me in methods] + ([None] * len(methods) if rel else []))
         blocks.append(f"### {scene.title}: {p.right} right end, u = {p.solution}, a = {fraction_str(scene.a)}, "
                       f"b = {fraction_str(scene.b)}, ℓ = {fraction_str(scene.length)}\n\n" + _markdown(header, rows))

@@ -20,6 +20,7 @@ from math import gcd
 import numpy as np
 
 from numeric.conditioning import loglog_slope
+from symbolic.modeling_error import relative_error
 from symbolic.numbers import fraction_str
 
 
@@ -60,7 +61,7 @@ def m_convergence(results, v_max: float | None = None) -> dict:
         if v_max is not None:
             row["v_max"] = v_max
             row["gap_to_v_max"] = abs(float(r.delta_max) - v_max)
-            row["relative_error"] = abs(float(r.delta_max) - v_max) / abs(v_max) if v_max else None
+            row["relative_error"] = relative_error(r.delta_max, v_max)
         rows.append(row)
     changes = [(row["h"], row["change_to_next"]) for row in rows if row["change_to_next"] is not None]
     out = {"rows": rows, "order_change": loglog_slope([c[0] for c in changes], [c[1] for c in changes])}

@@ -33,6 +33,17 @@ HORIZONS = ("constant", "variable")
 METHODS = ("MDCM", "MSCM", "VHCM")
 
 
+def horizon_of(method: str) -> str:
+    """The horizon profile whose v(x) a method's Δ approximates: eq. (26) for VHCM, constant otherwise."""
+    return "variable" if method == "VHCM" else "constant"
+
+
+def relative_error(delta_max, v_max) -> float | None:
+    """E_r = |Δ_max − v_max| / |v_max| (eq. 67) as a float; None when v_max = 0."""
+    v = float(v_max)
+    return abs(float(delta_max) - v) / abs(v) if v else None
+
+
 @dataclass(frozen=True)
 class HorizonProfile:
     """δ_v(x) on [a, b], linear between ``nodes`` ((a, δ_0), ..., (b, δ_n))."""

@@ -12,7 +12,7 @@ import scipy.linalg
 
 from numeric import delta as stable
 from numeric.solve import SegmentedLU
-from pdcouple.cases import Case, _load_vector_dd, _solve_method, grid_sizes, kernel, loads, run_case
+from pdcouple.cases import Case, _load_vector_dd, _solve_method, grid_sizes, loads, run_case
 
 
 def _system(method, bc, m, delta, solution="x**4", variant="text"):
