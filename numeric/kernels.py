@@ -10,12 +10,7 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
-
-def kernel_name(method: str, bc: str, m: int, variant: str = "text") -> str:
-    """Module name of a kernel, as ``symbolic.layouts.Layout.key`` writes it."""
-    var = f"_{variant}" if method == "MSCM" else ""
-    suffix = f"_m{m}" if method != "FDM" else ""
-    return f"{method.lower()}{var}_{bc}{suffix}"
+from symbolic.names import kernel_name
 
 
 def shipped_kernel(method: str, bc: str, m: int, variant: str = "text") -> ModuleType | None:

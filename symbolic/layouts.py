@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 
 from .errors import InputError
+from .names import kernel_name
 from .stencils import Stencil, central_second, finite_difference, one_sided_first, pd_trapezoid
 
 METHODS = ("FDM", "MDCM", "MSCM", "VHCM")
@@ -146,9 +147,7 @@ class Layout:
 
     @property
     def key(self) -> str:
-        variant = f"_{self.variant}" if self.method == "MSCM" else ""
-        m = f"_m{self.m}" if self.method != "FDM" else ""
-        return f"{self.method.lower()}{variant}_{self.bc}{m}"
+        return kernel_name(self.method, self.bc, self.m, self.variant)
 
     def canonical(self) -> str:
         """A canonical text of everything that determines the generated code."""
