@@ -1,7 +1,8 @@
-"""The one table of options shared by the CLI and the scene files: name, help, default, parser.
+"""The one table of ``pdcouple solve``'s options: name, help, default, parser.
 
-Each entry parses a raw string (or scene value) into the exact value the cases use, raising
-``InputError`` that names the argument. ``pdcouple solve`` builds its argparse parser from it.
+Each entry parses a raw string (or a sequence) into the exact value the cases use, raising
+``InputError`` that names the argument; the argparse parser and the solve report are built from
+it. Scene files have their own schema, checked against TOML types (:mod:`pdcouple.scenes`).
 """
 from __future__ import annotations
 
