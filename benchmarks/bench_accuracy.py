@@ -43,7 +43,7 @@ BEGIN, END = "<!-- accuracy-table:begin -->", "<!-- accuracy-table:end -->"
 
 def v_max(method: str, delta: Fraction) -> float:
     """v_max of eq. (20)/(70) for u = x⁴ with the method's horizon profile (symbolic.modeling_error)."""
-    from symbolic.modeling_error import horizon_of, modeling_error
+    from pdcouple.symbolic.modeling_error import horizon_of, modeling_error
     return float(modeling_error(LENGTH, A, B, delta, "x**4", "mixed", horizon=horizon_of(method)).v_max)
 
 
@@ -62,7 +62,7 @@ def run_point(method: str, problem: str, delta: Fraction, m: int, arithmetic: st
     row = {"method": method, "problem": problem, "delta": str(delta), "m": m, "arithmetic": arithmetic,
            "dofs": res.dofs, "time_s": wall}
     if problem == "x**4":
-        from symbolic.modeling_error import relative_error
+        from pdcouple.symbolic.modeling_error import relative_error
         v = v_max(method, delta)
         row |= {"delta_max": float(res.delta_max), "v_max": v, "error": abs(float(res.delta_max) - v),
                 "E_r": relative_error(res.delta_max, v), "error_kind": "|Δmax − vmax|"}

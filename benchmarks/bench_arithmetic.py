@@ -52,7 +52,7 @@ def measure(method: str, delta: Fraction, m: int, arithmetic: str) -> dict:
     kernel(method, case.bc, m, case.variant)
     kernel("FDM", case.bc, m, case.variant)
     manufactured_solution(case.solution, case.E)
-    solve_module = sys.modules["numeric.solve"]
+    solve_module = sys.modules["pdcouple.numeric.solve"]
     have_flint = solve_module.have_flint
     if option == "fraction":
         solve_module.have_flint = lambda: False         # force the pure-Python fallback

@@ -42,7 +42,7 @@ def best_time(fn, repeat: int):
 
 
 def system_of(method: str, delta, m: int):
-    from numeric import assemble
+    from pdcouple.numeric import assemble
     from pdcouple.cases import grid_sizes, kernel, loads
     case = make_case(method, delta, m)
     sizes = grid_sizes(case)
@@ -52,8 +52,8 @@ def system_of(method: str, delta, m: int):
 
 
 def measure(method: str, delta, m: int, repeat: int) -> dict:
-    from numeric.solve import solve_float
-    from numeric.assemble import assemble as _  # noqa: F401  (import cost outside the clock)
+    from pdcouple.numeric.solve import solve_float
+    from pdcouple.numeric.assemble import assemble as _  # noqa: F401  (import cost outside the clock)
     t_asm, system = best_time(lambda: system_of(method, delta, m), repeat)
     t_band, x_band = best_time(lambda: solve_float(system), repeat)
     t_build, A = best_time(system.dense, repeat)

@@ -38,8 +38,8 @@ FIT_RANGE = (1e5, 1e7)
 def _numeric_pipeline(case, method: str) -> tuple[dict, int]:
     """The naive-Δ path of ``run_case`` stage by stage on the numeric layer (no refinement):
     f_b at the nodes, FDM assemble + solve, coupled assemble + solve, Δ, Δ_max and max |u_CM − u|."""
-    from numeric import assemble, solve
-    from numeric.delta import delta as delta_of, max_abs, signed_max
+    from pdcouple.numeric import assemble, solve
+    from pdcouple.numeric.delta import delta as delta_of, max_abs, signed_max
     from pdcouple.cases import grid_sizes, kernel, loads
     from dataclasses import replace
     t = {}

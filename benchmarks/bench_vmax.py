@@ -13,7 +13,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from symbolic.modeling_error import vmax_report  # noqa: E402
+from pdcouple.symbolic.modeling_error import vmax_report  # noqa: E402
 
 CONFIGS = [
     # length, a, b, delta, solution, bc, horizon

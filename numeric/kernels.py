@@ -10,12 +10,12 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
-from symbolic.names import kernel_name
+from pdcouple.symbolic.names import kernel_name
 
 
 def shipped_kernel(method: str, bc: str, m: int, variant: str = "text") -> ModuleType | None:
     """The committed module for these inputs, or None when it is not shipped."""
-    name = f"numeric._generated.{kernel_name(method, bc, m, variant)}"
+    name = f"pdcouple.numeric._generated.{kernel_name(method, bc, m, variant)}"
     try:
         return importlib.import_module(name)
     except ModuleNotFoundError as exc:

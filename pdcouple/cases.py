@@ -27,13 +27,13 @@ from functools import lru_cache
 
 import numpy as np
 
-from numeric import assemble, load_kernel, shipped_kernel, solve
-from numeric import delta as stable
-from numeric.solve import SegmentedLU, uses_segmented
-from numeric.delta import DELTA_METHODS, delta as delta_of, max_abs, signed_max
-from symbolic.errors import InputError
-from symbolic.layouts import build_layout, check_sizes, dof_count
-from symbolic.numbers import fraction_str
+from pdcouple.numeric import assemble, load_kernel, shipped_kernel, solve
+from pdcouple.numeric import delta as stable
+from pdcouple.numeric.solve import SegmentedLU, uses_segmented
+from pdcouple.numeric.delta import DELTA_METHODS, delta as delta_of, max_abs, signed_max
+from pdcouple.symbolic.errors import InputError
+from pdcouple.symbolic.layouts import build_layout, check_sizes, dof_count
+from pdcouple.symbolic.numbers import fraction_str
 
 ARITHMETICS = ("float64", "exact", "mpmath")
 FLOAT_RANGE = (1e-150, 1e150)   # E, δ, ℓ: E/h² and its products stay finite and normal in float64
@@ -161,7 +161,7 @@ def kernel(method: str, bc: str, m: int, variant: str = "text"):
     """The generated module: shipped under numeric/_generated, else generated into the cache."""
     module = shipped_kernel(method, bc, m, variant)
     if module is None:
-        from symbolic.codegen import ensure_cached
+        from pdcouple.symbolic.codegen import ensure_cached
         module = load_kernel(ensure_cached(method, bc, m, variant))
     return module
 
@@ -173,7 +173,7 @@ def manufactured_solution(solution: str, E: Fraction):
     Failures inside sympy on extreme literals (e.g. ``1e99999``: Python's limit on integer string
     conversion) and complex-valued solutions (``sqrt(-1)*x``) become one InputError.
     """
-    from symbolic.manufactured import manufactured
+    from pdcouple.symbolic.manufactured import manufactured
     try:
         man = manufactured(solution, E)
         complex_valued = man.u.has(_imaginary_unit())

@@ -10,7 +10,7 @@ import json
 import os
 import sys
 
-from symbolic.errors import InputError
+from pdcouple.symbolic.errors import InputError
 
 from .options import SOLVE_OPTIONS
 
@@ -46,8 +46,8 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _codegen(args) -> int:
-    from symbolic import codegen
-    from symbolic.numbers import parse_int
+    from pdcouple.symbolic import codegen
+    from pdcouple.symbolic.numbers import parse_int
     if args.action == "show":
         m = parse_int(args.m, "--m", minimum=1, maximum=4096)
         print(codegen.generate(args.method, args.bc, m, args.variant), end="")

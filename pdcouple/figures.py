@@ -53,7 +53,7 @@ def _title(p) -> str:
 
 def _fig3(ax_row, s, b, values):
     import sympy as sp
-    from symbolic.expressions import x as X
+    from pdcouple.symbolic.expressions import x as X
     for ax, p in zip(ax_row, s.problems):
         for method, label in (("MDCM", "constant horizon"), ("VHCM", "variable horizon (26)")):
             k = b.vmax_key(method, p, s.fixed_delta)

@@ -32,8 +32,8 @@ import time
 from dataclasses import dataclass
 from fractions import Fraction
 
-from symbolic.modeling_error import horizon_of, relative_error as relative_error_float
-from symbolic.numbers import fraction_str
+from pdcouple.symbolic.modeling_error import horizon_of, relative_error as relative_error_float
+from pdcouple.symbolic.numbers import fraction_str
 
 from . import studies
 from .cases import Case, grid_sizes, kernel, run_case, solve_reference
@@ -123,7 +123,7 @@ class Builders:
                         k["arithmetic"], s.dps or 50, k["kappa_factor"])
             return run_case(case, values[self.needs(k)[0]])
         if k.kind == "v_max":
-            from symbolic.modeling_error import modeling_error
+            from pdcouple.symbolic.modeling_error import modeling_error
             return modeling_error(s.length, s.a, s.b, k["delta"], k["solution"], k["bc"], horizon=k["horizon"], E=s.E)
         if k.kind == "relative_error":
             solved, me = (values[n] for n in self.needs(k))
@@ -131,7 +131,7 @@ class Builders:
         if k.kind == "system":
             return assemble_matrix(s, k)
         if k.kind == "condition_number":
-            from numeric.conditioning import condition_numbers
+            from pdcouple.numeric.conditioning import condition_numbers
             return condition_numbers(values[self.needs(k)[0]], s.dense_max)
         if k.kind == "condition_study":
             pairs = [(method, d) for method in ("FDM",) + s.methods for d in s.deltas]
@@ -145,7 +145,7 @@ class Builders:
         if k.kind == "kappa_study":
             return studies.kappa_study(list(zip(self.kappa_cs(), (values[n] for n in self.needs(k)))), s.E)
         if k.kind == "generated_code":
-            from symbolic.codegen import generate
+            from pdcouple.symbolic.codegen import generate
             return generate(k["method"], k["bc"], k["m"], k["variant"])
         if k.kind == "figure":
             from .figures import render
@@ -167,7 +167,7 @@ def relative_error(delta_max, v_max) -> dict:
 def assemble_matrix(scene: Scene, k: Key):
     """The float64 stiffness matrix (sparse CSR), rows as the paper writes them; no load needed."""
     import numpy as np
-    from numeric import assemble
+    from pdcouple.numeric import assemble
     case = Case(k["method"], k["bc"], scene.length, scene.a, scene.b, k["delta"], k["m"], "0", scene.E, k["variant"])
     sizes = grid_sizes(case)
     system = assemble(kernel(case.method, case.bc, case.m, case.variant), *sizes, case.h, case.E,

@@ -9,9 +9,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from symbolic.errors import InputError
-from symbolic.layouts import BCS, METHODS, VARIANTS
-from symbolic.numbers import parse_int, parse_positive, parse_rational, split_list
+from pdcouple.symbolic.errors import InputError
+from pdcouple.symbolic.layouts import BCS, METHODS, VARIANTS
+from pdcouple.symbolic.numbers import parse_int, parse_positive, parse_rational, split_list
 
 from .cases import DELTA_METHODS, parse_arithmetic
 

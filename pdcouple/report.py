@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 from functools import lru_cache
 
-from symbolic.numbers import fraction_str
+from pdcouple.symbolic.numbers import fraction_str
 
 from .cases import Case, grid_sizes, manufactured_solution, run_case, solve_reference
 from .options import SOLVE_OPTIONS
@@ -41,7 +41,7 @@ def modeling_error_fields(case: Case, delta_max: float) -> dict:
     """
     if case.method == "FDM" or not manufactured_solution(case.solution, case.E).is_polynomial:
         return {"v_max": None, "relative_error": None}
-    from symbolic.modeling_error import horizon_of, relative_error
+    from pdcouple.symbolic.modeling_error import horizon_of, relative_error
     exact_v = _v_max(case.length, case.a, case.b, case.delta, case.solution, case.bc, horizon_of(case.method), case.E)
     return {"v_max": float(exact_v), "v_max_exact": str(exact_v), "relative_error": relative_error(delta_max, exact_v)}
 
@@ -49,7 +49,7 @@ def modeling_error_fields(case: Case, delta_max: float) -> dict:
 @lru_cache(maxsize=256)
 def _v_max(length, a, b, delta, solution, bc, horizon, E):
     """Exact v_max (section 3.2), once per configuration: it does not depend on m."""
-    from symbolic.modeling_error import modeling_error
+    from pdcouple.symbolic.modeling_error import modeling_error
     return modeling_error(length, a, b, delta, solution, bc, horizon=horizon, E=E).v_max
 
 

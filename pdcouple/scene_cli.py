@@ -21,8 +21,8 @@ import time
 from fractions import Fraction
 from pathlib import Path
 
-from symbolic.errors import InputError
-from symbolic.numbers import fraction_str
+from pdcouple.symbolic.errors import InputError
+from pdcouple.symbolic.numbers import fraction_str
 
 from .scenes import FIGURES, load_scene
 
@@ -109,7 +109,7 @@ def _markdown(header: list[str], rows: list[list]) -> str:
 
 def paper_table(scene, results: dict) -> str:
     """Tables 1–3 of the paper: per (δ, m) Δ_max and E_r per method, and v_max per δ."""
-    from symbolic.modeling_error import horizon_of
+    from pdcouple.symbolic.modeling_error import horizon_of
     dmax, rel, vmax = {}, {}, {}
     for rec in results.get("delta_max", []) + results.get("relative_error", []):
         dmax[(rec["right"], rec["delta"], rec["m"], rec["method"])] = rec["delta_max"]

@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
 
-from symbolic.errors import InputError
-from symbolic.numbers import fraction_str, parse_rational
+from pdcouple.symbolic.errors import InputError
+from pdcouple.symbolic.numbers import fraction_str, parse_rational
 
 from .cases import Case, grid_sizes, manufactured_solution, parse_arithmetic
 
@@ -227,7 +227,7 @@ def _solutions(check: _Checker, load: dict, problems_bc: list[str], E: Fraction,
 def _integrate(check: _Checker, force: str, bc: str, load: dict, E: Fraction, length: Fraction) -> str:
     """u with -E u'' = f_b (eq. 1), u(0) = left_value and E u'(ℓ) = traction (eq. 3) or u(ℓ) = right_value."""
     import sympy as sp
-    from symbolic.expressions import parse_expression, x
+    from pdcouple.symbolic.expressions import parse_expression, x
     try:
         f = parse_expression(force, "body_force")
     except InputError as exc:

@@ -19,9 +19,9 @@ from math import gcd
 
 import numpy as np
 
-from numeric.conditioning import loglog_slope
-from symbolic.modeling_error import relative_error
-from symbolic.numbers import fraction_str
+from pdcouple.numeric.conditioning import loglog_slope
+from pdcouple.symbolic.modeling_error import relative_error
+from pdcouple.symbolic.numbers import fraction_str
 
 
 def _floats(values) -> np.ndarray:

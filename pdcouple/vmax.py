@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import argparse
 
-from symbolic.errors import InputError
-from symbolic.numbers import parse_int, split_list
+from pdcouple.symbolic.errors import InputError
+from pdcouple.symbolic.numbers import parse_int, split_list
 
 TAYLOR_OPERATORS = ("pd", "pd-continuous", "sigma-plus", "sigma-minus", "sigma-minus-printed", "sigma-corrected",
                     "central-second", "forward", "backward", "pd-stencil", "vhcm-node")
@@ -46,7 +46,7 @@ def _profile(text):
 
 def run_vmax(args: dict) -> dict:
     """The ``pdcouple vmax`` JSON object for ``args`` (keys as the argparse destinations)."""
-    from symbolic.modeling_error import HORIZONS, vmax_report
+    from pdcouple.symbolic.modeling_error import HORIZONS, vmax_report
 
     horizon = args.get("horizon") or "constant"
     profile = _profile(args.get("profile"))
@@ -71,7 +71,7 @@ def add_taylor_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPa
 
 def run_taylor(args: dict) -> str:
     """The text printed by ``pdcouple taylor``."""
-    from symbolic.taylor import render
+    from pdcouple.symbolic.taylor import render
 
     name = args.get("operator")
     if name not in TAYLOR_OPERATORS:

@@ -14,7 +14,7 @@ import sympy as sp
 
 from .layouts import Layout
 
-GENERATOR = "symbolic.codegen"
+GENERATOR = "pdcouple.symbolic.codegen"
 VERSION = "2"
 SCALE_NAMES = ("1", "E/h", "E/h**2", "K/h", "K/h**2")
 

@@ -8,7 +8,7 @@ import json
 
 from pdcouple import cli
 from pdcouple.scene_cli import add_run_arguments, run_scene_command
-from symbolic.errors import InputError
+from pdcouple.symbolic.errors import InputError
 
 REFERENCE_SCENE = '''
 [bar]

@@ -9,8 +9,8 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from symbolic import codegen
-from symbolic.layouts import build_layout, dof_count, row_count
+from pdcouple.symbolic import codegen
+from pdcouple.symbolic.layouts import build_layout, dof_count, row_count
 
 
 def test_committed_modules_are_fresh():
@@ -38,7 +38,7 @@ def test_generation_is_byte_reproducible():
 
 @pytest.mark.parametrize("name", ["mscm_published_mixed_m8", "vhcm_dirichlet_m3", "fdm_mixed", "mdcm_mixed_m1"])
 def test_floats_equal_exact_fractions_bit_for_bit(name):
-    mod = importlib.import_module(f"numeric._generated.{name}")
+    mod = importlib.import_module(f"pdcouple.numeric._generated.{name}")
     assert len(mod.EXACT) == len(mod.COEFF)
     for (p, q), value in zip(mod.EXACT, mod.COEFF):
         assert float(Fraction(p, q)) == value
@@ -73,7 +73,7 @@ def test_rows_equal_unknowns_and_band_matches(method):
 
 def test_every_entry_is_written_once():
     """The diagonal slices of one module never overwrite each other."""
-    mod = importlib.import_module("numeric._generated.vhcm_mixed_m4")
+    mod = importlib.import_module("pdcouple.numeric._generated.vhcm_mixed_m4")
     n1, nd, n2 = 9, 11, 8
     size = mod.size(n1, nd, n2)
     ab = np.zeros((mod.LOWER + mod.UPPER + 1, size))

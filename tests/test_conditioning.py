@@ -1,4 +1,4 @@
-"""numeric.conditioning: the scalable 2-norm estimate
+"""pdcouple.numeric.conditioning: the scalable 2-norm estimate
 against the dense SVD on small N, with and without equilibration, and the fitted growth exponents.
 """
 from __future__ import annotations
@@ -8,8 +8,8 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from numeric import assemble
-from numeric.conditioning import cond2, cond2_dense, cond2_estimate, condition_numbers, equilibrate, loglog_slope
+from pdcouple.numeric import assemble
+from pdcouple.numeric.conditioning import cond2, cond2_dense, cond2_estimate, condition_numbers, equilibrate, loglog_slope
 from paper_cases import paper_case
 from pdcouple.cases import grid_sizes, kernel
 

@@ -14,8 +14,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from pdcouple.cases import Case, run_case
-from symbolic.errors import InputError
-from symbolic.manufactured import manufactured
+from pdcouple.symbolic.errors import InputError
+from pdcouple.symbolic.manufactured import manufactured
 
 LAYOUTS = [("MDCM", "text"), ("MSCM", "text"), ("MSCM", "published"), ("VHCM", "text")]
 CUBICS = {"mixed": "x**3", "dirichlet": "x*(3-2*x)*(3-x)"}

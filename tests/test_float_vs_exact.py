@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from pdcouple.cases import kernel, run_case
-from numeric import assemble
+from pdcouple.numeric import assemble
 
 from paper_cases import paper_case
 

@@ -21,8 +21,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from pdcouple.cli import main
-from symbolic.errors import InputError
-from symbolic.expressions import parse_expression
+from pdcouple.symbolic.errors import InputError
+from pdcouple.symbolic.expressions import parse_expression
 
 FUZZ = settings(max_examples=400, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow,
                                                                          HealthCheck.function_scoped_fixture])
@@ -143,7 +143,7 @@ def parse_or_refuse(text):
 
 
 def sp_x():
-    from symbolic.expressions import x
+    from pdcouple.symbolic.expressions import x
     return x
 
 
@@ -190,8 +190,8 @@ def test_hostile_expressions_never_reach_python(text, monkeypatch):
 
 
 def test_power_tower_is_refused_quickly():
-    code = ("from symbolic.expressions import parse_expression\n"
-            "from symbolic.errors import InputError\n"
+    code = ("from pdcouple.symbolic.expressions import parse_expression\n"
+            "from pdcouple.symbolic.errors import InputError\n"
             "for text in ('(((10**64)**64)**64)**64', '((10**64)**64)**64', '1e99999*x'):\n"
             "    try:\n        parse_expression(text)\n    except InputError:\n        pass\n"
             "    else:\n        raise SystemExit(text + ' accepted')\n")

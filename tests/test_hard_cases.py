@@ -16,7 +16,7 @@ import pytest
 
 from paper_cases import paper_case
 from pdcouple.cases import Case, grid_sizes, run_case
-from symbolic.errors import InputError
+from pdcouple.symbolic.errors import InputError
 from test_stability import exact_refined
 
 VARIANTS = (("MDCM", "text"), ("MSCM", "text"), ("MSCM", "published"), ("VHCM", "text"))

@@ -15,9 +15,9 @@ def test_float_path_does_not_import_sympy():
     code = textwrap.dedent("""
         import sys
         import numpy as np
-        import numeric
-        from numeric import assemble, solve, shipped_kernel
-        from numeric.delta import delta, signed_max
+        import pdcouple.numeric
+        from pdcouple.numeric import assemble, solve, shipped_kernel
+        from pdcouple.numeric.delta import delta, signed_max
         h = 1 / 16
         n1, nd, n2 = 16, 16, 16
         x = np.arange(n1 + nd + n2 + 1) * h
@@ -52,7 +52,7 @@ def _coefficients() -> set[Fraction]:
 
 
 def _stencil_rows() -> list[tuple[Fraction, ...]]:
-    from symbolic.stencils import central_second, one_sided_first, pd_trapezoid
+    from pdcouple.symbolic.stencils import central_second, one_sided_first, pd_trapezoid
     stencils = [central_second(), one_sided_first("forward"), one_sided_first("backward")]
     stencils += [pd_trapezoid(q) for q in range(2, 9)]
     return [tuple(Fraction(int(w.p), int(w.q)) for w in s.weights) for s in stencils]
@@ -95,4 +95,4 @@ def test_symbolic_never_imports_numeric():
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, (ast.Import, ast.ImportFrom)):
                 names = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module or ""]
-                assert not any(n.split(".")[0] in ("numeric", "pdcouple") for n in names), path.name
+                assert not any(n.split(".")[0] == "pdcouple" and n.split(".")[1:2] != ["symbolic"] for n in names), path.name

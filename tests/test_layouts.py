@@ -6,11 +6,11 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from numeric import assemble
-from numeric.solve import solve_exact
+from pdcouple.numeric import assemble
+from pdcouple.numeric.solve import solve_exact
 from pdcouple.cases import kernel
-from symbolic.errors import InputError
-from symbolic.layouts import build_layout, check_sizes, size_rules
+from pdcouple.symbolic.errors import InputError
+from pdcouple.symbolic.layouts import build_layout, check_sizes, size_rules
 
 
 def _minimal(layout):
@@ -56,7 +56,7 @@ def test_size_rule_messages_name_the_rule():
 def test_vhcm_node_horizons():
     """The row of node a + k h applies the trapezoidal stencil of horizon min(k, m) h (eq. 26 at the
     nodes, κ̄ = 2E/δ_v², eq. 28), symmetrically near b; found through the load vector's row ↔ node map."""
-    from symbolic.stencils import pd_trapezoid
+    from pdcouple.symbolic.stencils import pd_trapezoid
     mod = kernel("VHCM", "mixed", 3)
     n1, nd, n2 = 5, 9, 5
     size = mod.size(n1, nd, n2)

@@ -9,9 +9,9 @@ import sympy as sp
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from pdcouple.vmax import run_taylor, run_vmax
-from symbolic.errors import InputError
-from symbolic.expressions import delta, x
-from symbolic.modeling_error import (discrete_prediction, modeling_error, pd_source, relative_error_limit,
+from pdcouple.symbolic.errors import InputError
+from pdcouple.symbolic.expressions import delta, x
+from pdcouple.symbolic.modeling_error import (discrete_prediction, modeling_error, pd_source, relative_error_limit,
                                      solve_two_point, variable_profile, vmax_report)
 
 R = sp.Rational

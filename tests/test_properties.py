@@ -11,7 +11,7 @@
       ‖Δ‖_∞ ≤ ‖Δ‖₂ ≤ c eps (cond₂(A_CM) ‖U‖₂ + cond₂(A_FDM) ‖u‖₂),   c = 4 (l + u + 1).
   The stable path solves A D = b − A P u_FDM with an exact residual: the only error left is the
   data rounding, ‖Δ‖₂ ≤ c eps (‖A_CM⁻¹‖₂ + ‖A_FDM⁻¹‖₂) ‖b‖₂, far below the naive bound
-  (cond₂ from numeric.conditioning, dense SVD at these sizes).
+  (cond₂ from pdcouple.numeric.conditioning, dense SVD at these sizes).
 """
 from __future__ import annotations
 
@@ -21,10 +21,10 @@ from fractions import Fraction
 import numpy as np
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
-from numeric import assemble
-from numeric.conditioning import cond2_dense
+from pdcouple.numeric import assemble
+from pdcouple.numeric.conditioning import cond2_dense
 from pdcouple.cases import Case, grid_sizes, kernel, run_case
-from symbolic.errors import InputError
+from pdcouple.symbolic.errors import InputError
 
 EPS = np.finfo(float).eps
 VARIANTS = (("MDCM", "text"), ("MSCM", "text"), ("MSCM", "published"), ("VHCM", "text"))

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from numeric import delta as stable
-from numeric.solve import SegmentedLU
+from pdcouple.numeric import delta as stable
+from pdcouple.numeric.solve import SegmentedLU
 from pdcouple.cases import Case, _load_vector_dd, _solve_method, grid_sizes, loads, run_case
 
 
@@ -164,7 +164,7 @@ def _large(method, bc, m, cells, variant="text"):
 
 
 def _predicted(case):
-    from symbolic.modeling_error import discrete_prediction
+    from pdcouple.symbolic.modeling_error import discrete_prediction
     return float(discrete_prediction(case.length, case.a, case.b, case.delta, case.m, case.solution,
                                      case.bc, method=case.method, E=case.E).v_max)
 

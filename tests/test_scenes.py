@@ -8,7 +8,7 @@ import pytest
 
 from pdcouple import scene_cli
 from pdcouple.scenes import load_scene
-from symbolic.errors import InputError
+from pdcouple.symbolic.errors import InputError
 
 from scene_helpers import REFERENCE_SCENE, run_cli, run_json, scene_text, write_scene
 

@@ -7,8 +7,8 @@ import mpmath
 import numpy as np
 import pytest
 
-from numeric import assemble
-from numeric.solve import have_flint, solve_exact, solve_float, solve_mpmath
+from pdcouple.numeric import assemble
+from pdcouple.numeric.solve import have_flint, solve_exact, solve_float, solve_mpmath
 from pdcouple.cases import kernel
 
 
@@ -64,7 +64,7 @@ def test_segmented_lu_matches_lapack_on_large_systems(method, variant, bc, m):
     """The segmented LU (tridiagonal runs folded into a banded core) is backward stable like LAPACK gbsv:
     the normwise backward error ‖A x − b‖ / (‖A‖ ‖x‖ + ‖b‖) stays a modest multiple of eps for both."""
     import scipy.linalg
-    from numeric.solve import SegmentedLU
+    from pdcouple.numeric.solve import SegmentedLU
     rng = np.random.default_rng(7)
     n1, nd, n2 = 1500 + m, 1200, 1700
     h = Fraction(1, 900)

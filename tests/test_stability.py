@@ -23,7 +23,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from numeric.delta import BandedLU, copy_nodes, dd_matrix
+from pdcouple.numeric.delta import BandedLU, copy_nodes, dd_matrix
 from paper_cases import paper_case
 from pdcouple.cases import grid_sizes, kernel, loads, run_case, solve_reference
 
@@ -92,7 +92,7 @@ def exact_refined(case):
     data = loads(ex, sum(fsizes))
     ref = solve_reference(case)
     fmod = kernel("FDM", case.bc, case.m)
-    from numeric import assemble
+    from pdcouple.numeric import assemble
     fab = assemble(fmod, *fsizes, case.h, case.E, ref.loads.fb, arithmetic="float64").ab
     XF = exact_refined_solve(fmod, fsizes, case.h, case.E, case.E, data.fb, data.g, data.u0, data.ul, fab)
     XF = fmod.to_grid(*fsizes, XF)
@@ -130,7 +130,7 @@ def test_exact_refined_reference_equals_rational_elimination(method, variant, bc
 
 
 def test_copy_nodes_match_the_layout():
-    from symbolic.layouts import build_layout
+    from pdcouple.symbolic.layouts import build_layout
     for method, variant in VARIANTS + (("FDM", "text"),):
         for bc in BCS:
             for m in (1, 2, 5, 8):
@@ -150,7 +150,7 @@ def test_double_double_matrix_is_the_exact_matrix_rounded():
     sizes = grid_sizes(case)
     mod = kernel("VHCM", "mixed", 3)
     A = dd_matrix(mod, *sizes, case.h, case.E, case.E)
-    from numeric import assemble
+    from pdcouple.numeric import assemble
     exact = assemble(mod, *sizes, case.h, case.E, np.zeros(sum(sizes) + 1, dtype=object), arithmetic="exact").ab
     for d in range(exact.shape[0]):
         for j in range(0, exact.shape[1], 7):
@@ -213,7 +213,7 @@ def test_kappa_factor_goes_through_the_stable_path():
 
 
 def test_unknown_delta_method_is_refused():
-    from symbolic.errors import InputError
+    from pdcouple.symbolic.errors import InputError
     with pytest.raises(InputError, match="delta-method"):
         grid_sizes(replace(paper_case("MDCM", "mixed", Fraction(1, 8), 2), delta_method="fast"))
 

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import sympy as sp
 
-from symbolic.expressions import x
-from symbolic.stencils import central_second, finite_difference, h, one_sided_first, pd_trapezoid, u
+from pdcouple.symbolic.expressions import x
+from pdcouple.symbolic.stencils import central_second, finite_difference, h, one_sided_first, pd_trapezoid, u
 
 
 def test_central_second_difference():

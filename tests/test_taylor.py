@@ -2,9 +2,9 @@
 import sympy as sp
 import pytest
 
-from symbolic.expressions import delta, x
-from symbolic.stencils import central_second, h, one_sided_first, pd_trapezoid, u
-from symbolic.taylor import (E, OPERATORS, coefficients, derivative, discrete_source_coefficient, expansion_of,
+from pdcouple.symbolic.expressions import delta, x
+from pdcouple.symbolic.stencils import central_second, h, one_sided_first, pd_trapezoid, u
+from pdcouple.symbolic.taylor import (E, OPERATORS, coefficients, derivative, discrete_source_coefficient, expansion_of,
                              pd_coefficient, pd_continuous, pd_stencil_coefficient, render, stencil_expansion,
                              stress)
 
