@@ -10,7 +10,6 @@ p = N // 3 grid intervals per unit length, h = 1/p, δ = m h, so N ≈ 3p + 1 (+
 from __future__ import annotations
 
 import csv
-import dataclasses
 import json
 import math
 import os
@@ -30,13 +29,33 @@ if str(ROOT) not in sys.path:
 
 
 def make_case(method: str, delta, m: int, solution: str = "x**4", bc: str = "mixed",
-              arithmetic: str = "float64", dps: int = 50, delta_method: str | None = None):
-    """A :class:`pdcouple.cases.Case` on the Table-1 bar; ``delta_method`` is set when supported."""
-    from pdcouple.cases import Case
-    case = Case(method, bc, LENGTH, A, B, Fraction(delta), m, solution, arithmetic=arithmetic, dps=dps)
-    if delta_method is not None and "delta_method" in {f.name for f in dataclasses.fields(Case)}:
-        case = dataclasses.replace(case, delta_method=delta_method)
-    return case
+              arithmetic: str = "float64", dps: int = 50, delta_method: str | None = None, variant=None):
+    """A checked :class:`pdcouple.model.Case` on the Table-1 bar (``delta_method`` None: the default)."""
+    from pdcouple.model import make_case as build
+    return build(method=method, delta=Fraction(delta), m=m, length=LENGTH, a=A, b=B, bc=bc, solution=solution,
+                 variant=variant, arithmetic=f"mpmath:{dps}" if arithmetic == "mpmath" else arithmetic,
+                 delta_method=delta_method or "stable")
+
+
+def solve_case(case, reference=None):
+    """``pdcouple.pipeline.run`` on a case (its own FDM reference unless ``reference`` is given)."""
+    from pdcouple.pipeline import run
+    return run(case.problem, case.disc, case.options, reference)
+
+
+def reference_of(case):
+    """The FDM reference of the case's grid (``pdcouple.pipeline.solve_reference``)."""
+    from pdcouple.pipeline import solve_reference
+    return solve_reference(case.problem, case.disc.h, case.options)
+
+
+def warm_up(case) -> None:
+    """Import the kernels (coupled and FDM) and parse the solution before any clock starts."""
+    from pdcouple.kernels import kernel
+    from pdcouple.loads import manufactured_solution
+    kernel(case.disc.method, case.problem.bc, case.disc.m, case.disc.kernel_variant)
+    kernel("FDM", case.problem.bc, case.disc.m)
+    manufactured_solution(case.problem.solution, case.problem.E)
 
 
 def delta_for_unknowns(n_target: int, m: int) -> Fraction:
@@ -45,7 +64,7 @@ def delta_for_unknowns(n_target: int, m: int) -> Fraction:
 
 
 def delta_method_of(case) -> str:
-    return getattr(case, "delta_method", "naive")
+    return case.options.delta_method
 
 
 def peak_rss_mb() -> float:

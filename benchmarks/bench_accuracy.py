@@ -9,7 +9,7 @@ Two problems on the Table-1 bar (ℓ = 3, a = 1, b = 2, E = 1, mixed BC):
   coincidences such as MDCM δ = 1/8, m = 4.
 * ``sin(x)`` — a non-polynomial solution; error = max_k |u_CM(x_k) − u(x_k)| (FDM included).
 
-Each point is one ``pdcouple.cases.run_case`` (its own FDM reference included) timed end to end
+Each point is one ``pdcouple.pipeline.run`` (its own FDM reference included) timed end to end
 (wall clock of the call). Arithmetics: float64 with the naive and the stable Δ path, mpmath at 30
 digits and exact rationals (python-flint) on the grids where they take seconds, not hours.
 
@@ -28,7 +28,8 @@ from fractions import Fraction
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import A, B, LENGTH, ROOT, add_common_args, make_case, markdown_table, write_results  # noqa: E402
+from _common import (A, B, LENGTH, ROOT, add_common_args, make_case, markdown_table, solve_case,  # noqa: E402
+                     write_results)
 
 METHODS = ("FDM", "MDCM", "MSCM", "VHCM")
 PROBLEMS = ("x**4", "sin(x)")
@@ -48,7 +49,6 @@ def v_max(method: str, delta: Fraction) -> float:
 
 
 def run_point(method: str, problem: str, delta: Fraction, m: int, arithmetic: str) -> dict:
-    from pdcouple.cases import run_case
     name, _, option = arithmetic.partition(":")
     if name == "float64":
         case = make_case(method, delta, m, solution=problem, delta_method=option)
@@ -57,7 +57,7 @@ def run_point(method: str, problem: str, delta: Fraction, m: int, arithmetic: st
     else:
         case = make_case(method, delta, m, solution=problem, arithmetic="exact")
     t0 = time.perf_counter()
-    res = run_case(case)
+    res = solve_case(case)
     wall = time.perf_counter() - t0
     row = {"method": method, "problem": problem, "delta": str(delta), "m": m, "arithmetic": arithmetic,
            "dofs": res.dofs, "time_s": wall}
@@ -190,7 +190,7 @@ def main(argv=None) -> int:
     parser.add_argument("--docs", action="store_true",
                         help=f"write {DOCS_PNG.relative_to(ROOT)} and the front table in {DOCS_PAGE.relative_to(ROOT)}")
     args = parser.parse_args(argv)
-    from pdcouple.cases import kernel
+    from pdcouple.kernels import kernel
     for method in METHODS:                     # kernels generated/imported before any clock starts
         for m in MS:
             kernel(method, "mixed", m)

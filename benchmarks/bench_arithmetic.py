@@ -1,6 +1,6 @@
 """Arithmetic benchmark: float64, mpmath (30 and 50 digits) and exact rationals on the same cases.
 
-Each (case, arithmetic) runs ``pdcouple.cases.run_case`` in a fresh child process (u = x⁴, mixed
+Each (case, arithmetic) runs ``pdcouple.pipeline.run`` in a fresh child process (u = x⁴, mixed
 BC, the Table-1 bar) and returns its timings and its solution. The exact rational run (python-flint
 ``fmpq`` elimination) is the reference: for every other arithmetic the script reports the number
 of correct significant digits actually achieved,
@@ -24,7 +24,8 @@ from fractions import Fraction
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import add_common_args, make_case, markdown_table, peak_rss_mb, run_child, write_results  # noqa: E402
+from _common import (add_common_args, make_case, markdown_table, peak_rss_mb, run_child, solve_case,  # noqa: E402
+                     warm_up, write_results)
 
 ARITHMETICS = ("float64:naive", "float64:stable", "mpmath:30", "mpmath:50", "exact:flint", "exact:fraction")
 CASES = [("MSCM", Fraction(1, 8), 2), ("MSCM", Fraction(1, 16), 4), ("MSCM", Fraction(1, 64), 8),
@@ -41,7 +42,6 @@ def _text(v) -> str:
 
 
 def measure(method: str, delta: Fraction, m: int, arithmetic: str) -> dict:
-    from pdcouple.cases import kernel, manufactured_solution, run_case
     name, _, option = arithmetic.partition(":")
     if name == "float64":
         case = make_case(method, delta, m, delta_method=option)
@@ -49,19 +49,17 @@ def measure(method: str, delta: Fraction, m: int, arithmetic: str) -> dict:
         case = make_case(method, delta, m, arithmetic="mpmath", dps=int(option))
     else:
         case = make_case(method, delta, m, arithmetic="exact")
-    kernel(method, case.bc, m, case.variant)
-    kernel("FDM", case.bc, m, case.variant)
-    manufactured_solution(case.solution, case.E)
-    solve_module = sys.modules["pdcouple.numeric.solve"]
+    warm_up(case)
+    import pdcouple.numeric.solve as solve_module      # the exact solver's choice of flint or Fraction
     have_flint = solve_module.have_flint
     if option == "fraction":
         solve_module.have_flint = lambda: False         # force the pure-Python fallback
     try:
-        res = run_case(case)
+        res = solve_case(case)
     finally:
         solve_module.have_flint = have_flint
     import mpmath
-    with mpmath.workdps(max(case.dps, 15) + 10):        # print every digit an mpf carries
+    with mpmath.workdps(max(case.options.dps, 15) + 10):        # print every digit an mpf carries
         u, d, dmax = [_text(v) for v in res.u_cm], [_text(v) for v in res.delta], _text(res.delta_max)
     t = res.timings
     solve = t.get("reference_solve", 0.0) + t.get("solve", 0.0)

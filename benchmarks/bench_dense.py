@@ -42,13 +42,15 @@ def best_time(fn, repeat: int):
 
 
 def system_of(method: str, delta, m: int):
-    from pdcouple.numeric import assemble
-    from pdcouple.cases import grid_sizes, kernel, loads
+    """The float64 system of the case as ``pdcouple solve`` assembles it (pdcouple.pipeline._assemble)."""
+    from pdcouple.loads import nodal_data
+    from pdcouple.model import geometry
+    from pdcouple.pipeline import _assemble
     case = make_case(method, delta, m)
-    sizes = grid_sizes(case)
-    data = loads(case, sum(sizes))
-    return assemble(kernel(method, case.bc, m, case.variant), *sizes, case.h, case.E, data.fb, data.g,
-                    data.u0, data.ul)
+    problem, disc, options = case.problem, case.disc, case.options
+    geo = geometry(problem, disc, options)
+    data = nodal_data(problem, disc.h, geo.n, options)
+    return _assemble(problem, disc, geo, data, options)
 
 
 def measure(method: str, delta, m: int, repeat: int) -> dict:

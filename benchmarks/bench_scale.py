@@ -1,14 +1,14 @@
 """Scale benchmark: FDM, MDCM, MSCM, VHCM from 10³ to 10⁷ unknowns for m = 2, 8, 32.
 
 For every (method, m, N) a fresh child process solves the Table-1 problem (u = x⁴, mixed BC,
-ℓ = 3, a = 1, b = 2, δ = m h) through ``pdcouple.cases.run_case`` and reports the stage timings
+ℓ = 3, a = 1, b = 2, δ = m h) through ``pdcouple.pipeline.run`` and reports the stage timings
 (loads, FDM reference, assembly, solve, Δ, total) and its peak resident memory. The exponent of
 time against N is fitted by least squares on log–log from 10⁵ to 10⁷ unknowns.
 
 ``pipeline`` is the end-to-end work of one case on the chosen Δ path: f_b at the nodes, the FDM reference
 (assemble + solve), the coupled assembly and solve, and Δ / Δ_max; kernel generation and
 imports are done before the clock starts (they are paid once per process, reported as
-``setup_s``). ``--delta-method`` picks the Δ path of ``pdcouple.cases`` (``naive``: float
+``setup_s``). ``--delta-method`` picks the Δ path of ``pdcouple.pipeline`` (``naive``: float
 subtraction; ``stable``: the double-double refinement of numeric.delta).
 
     python benchmarks/bench_scale.py --max-gb 10      # full run (~7 min; up to ~5.5 GB per point)
@@ -25,7 +25,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import (add_common_args, delta_for_unknowns, fit_exponent, make_case,  # noqa: E402
-                     markdown_table, peak_rss_mb, run_child, write_results)
+                     markdown_table, peak_rss_mb, reference_of, run_child, solve_case, warm_up, write_results)
 
 METHODS = ("FDM", "MDCM", "MSCM", "VHCM")
 FULL_SIZES = (1e3, 1e4, 1e5, 3e5, 1e6, 3e6, 1e7)
@@ -36,12 +36,17 @@ FIT_RANGE = (1e5, 1e7)
 
 
 def _numeric_pipeline(case, method: str) -> tuple[dict, int]:
-    """The naive-Δ path of ``run_case`` stage by stage on the numeric layer (no refinement):
-    f_b at the nodes, FDM assemble + solve, coupled assemble + solve, Δ, Δ_max and max |u_CM − u|."""
-    from pdcouple.numeric import assemble, solve
+    """The naive-Δ path of ``pdcouple.pipeline.run`` stage by stage on the numeric layer (no
+    refinement): f_b at the nodes, FDM assemble + solve, coupled assemble + solve, Δ, Δ_max and
+    max |u_CM − u|."""
+    from pdcouple.kernels import kernel
+    from pdcouple.loads import nodal_data
+    from pdcouple.model import Discretization, geometry
+    from pdcouple.numeric.assemble import assemble
+    from pdcouple.numeric.solve import solve
     from pdcouple.numeric.delta import delta as delta_of, max_abs, signed_max
-    from pdcouple.cases import grid_sizes, kernel, loads
-    from dataclasses import replace
+    problem, disc, options = case.problem, case.disc, case.options
+    h, E, bc = disc.h, problem.E, problem.bc
     t = {}
     clock = time.perf_counter()
 
@@ -50,20 +55,19 @@ def _numeric_pipeline(case, method: str) -> tuple[dict, int]:
         now = time.perf_counter()
         t[name] = now - clock
         clock = now
-    sizes_f = grid_sizes(replace(case, method="FDM"))
-    data = loads(case, sum(sizes_f))
+    sizes_f = geometry(problem, Discretization(method="FDM", delta=h, m=1), options).sizes
+    data = nodal_data(problem, h, sum(sizes_f), options)
     lap("loads")
-    ref = assemble(kernel("FDM", case.bc, case.m, case.variant), *sizes_f, case.h, case.E, data.fb, data.g,
-                   data.u0, data.ul)
+    ref = assemble(kernel("FDM", bc, disc.m), *sizes_f, h, E, data.fb, data.g, data.u0, data.ul)
     lap("ref_assemble")
     u_fdm = ref.to_grid(solve(ref))
     del ref
     lap("ref_solve")
     dofs = len(u_fdm)
     if method != "FDM":
-        sizes = grid_sizes(case)
-        system = assemble(kernel(method, case.bc, case.m, case.variant), *sizes, case.h, case.E, data.fb, data.g,
-                          data.u0, data.ul, case.arithmetic, case.kappa_factor)
+        sizes = geometry(problem, disc, options).sizes
+        system = assemble(kernel(method, bc, disc.m, disc.kernel_variant), *sizes, h, E, data.fb, data.g,
+                          data.u0, data.ul, options.arithmetic, disc.kappa_factor)
         lap("assemble")
         u_cm = system.to_grid(solve(system))
         dofs = system.size
@@ -80,15 +84,12 @@ def measure(method: str, m: int, n_target: int, delta_method: str, repeat: int, 
     """One case in this process: best-of-``repeat`` stage timings and the peak RSS.
 
     ``driver = "numeric"``: the naive-Δ path on the numeric layer (:func:`_numeric_pipeline`);
-    ``driver = "run_case"``: ``pdcouple.cases.run_case`` itself, with its own timings.
+    ``driver = "run"``: ``pdcouple.pipeline.run`` itself, with its own timings.
     """
-    from pdcouple.cases import kernel, manufactured_solution, run_case, solve_reference
     t0 = time.perf_counter()
     delta = delta_for_unknowns(n_target, m)
     case = make_case(method, delta, m, delta_method=delta_method)
-    kernel(method, case.bc, m, case.variant)
-    kernel("FDM", case.bc, m, case.variant)
-    manufactured_solution(case.solution, case.E)
+    warm_up(case)
     setup = time.perf_counter() - t0
     rss0 = peak_rss_mb()
     best = None
@@ -102,7 +103,7 @@ def measure(method: str, m: int, n_target: int, delta_method: str, repeat: int, 
             if method == "FDM":
                 row["reference_s"] = None
         elif method == "FDM":
-            ref = solve_reference(case)
+            ref = reference_of(case)
             t = dict(ref.timings)
             dofs = len(ref.u)
             row = {"loads_s": t.get("loads"), "reference_s": None, "assemble_s": t.get("assemble"),
@@ -111,7 +112,7 @@ def measure(method: str, m: int, n_target: int, delta_method: str, repeat: int, 
             row["pipeline_s"] = row["total_s"] if delta_method == "stable" else (
                 row["loads_s"] + row["assemble_s"] + row["solve_s"])
         else:
-            res = run_case(case)
+            res = solve_case(case)
             t = res.timings
             dofs = res.dofs
             row = {"loads_s": t.get("reference_loads"),
@@ -133,7 +134,7 @@ def measure(method: str, m: int, n_target: int, delta_method: str, repeat: int, 
 
 def estimated_gb(method: str, m: int, n_target: float) -> float:
     """Rough peak memory: the band (l+u+1)·N, the gbsv copy of the banded core, ~12 vectors of N."""
-    from pdcouple.cases import kernel
+    from pdcouple.kernels import kernel
     k = kernel(method, "mixed", m)
     lower, upper = k.LOWER, k.UPPER
     core = 1.0 if method == "FDM" else 0.4
@@ -151,9 +152,9 @@ def main(argv=None) -> int:
     parser.add_argument("--repeat", type=int, default=3, help="best of R runs for N ≤ 10⁵")
     parser.add_argument("--repeat-large", type=int, default=1, help="best of R runs for N > 10⁵")
     parser.add_argument("--max-gb", type=float, default=12.0, help="skip cases estimated above this peak memory")
-    parser.add_argument("--driver", choices=("numeric", "run_case"), default=None,
+    parser.add_argument("--driver", choices=("numeric", "run"), default=None,
                         help="numeric: the naive-Δ path stage by stage on numeric/ (default for --delta-method naive); "
-                             "run_case: pdcouple.cases.run_case (default for stable)")
+                             "run: pdcouple.pipeline.run (default for stable)")
     parser.add_argument("--in-process", action="store_true", help="no child processes (RSS is then cumulative)")
     args = parser.parse_args(argv)
     if args.child is not None:
@@ -163,7 +164,7 @@ def main(argv=None) -> int:
     sizes = args.sizes or (QUICK_SIZES if args.quick else FULL_SIZES)
     ms = args.m or (QUICK_M if args.quick else FULL_M)
     in_process = args.in_process or args.quick
-    driver = args.driver or ("numeric" if args.delta_method == "naive" else "run_case")
+    driver = args.driver or ("numeric" if args.delta_method == "naive" else "run")
     rows = []
     for method in args.methods:
         for m in (ms if method != "FDM" else ms[:1]):

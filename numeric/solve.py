@@ -1,375 +1,24 @@
-"""Solve banded systems: float64 (LAPACK gbsv), exact rationals, and mpmath at a chosen precision.
+"""Solve an assembled banded system in its own arithmetic: float64, exact rationals or mpmath.
 
-* float64: :func:`solve_banded_segmented`: the tridiagonal runs of rows (the finite-difference
-  regions) are factored with LAPACK pttrf (LDLᵀ, where a run is symmetric definite) or gttrf and
-  condensed onto the banded core (the peridynamic region and interface rows), whose rows are
-  scaled by powers of two and which LAPACK gbtrf/gbtrs then solve with partial pivoting:
-  O(N_chain + N_core l (l + u)) time, O(N_core (2l + u + 1)) memory beyond ``ab``.
-  Small systems use ``scipy.linalg.solve_banded`` directly. See docs/performance.md.
-* exact: banded Gaussian elimination with row interchanges over python-flint's ``fmpq`` when it is
-  installed, over ``fractions.Fraction`` otherwise, eliminating from both ends of the peridynamic
-  region (:func:`eliminate` with ``split``) to halve the growth of the rationals. Same
-  algorithm, exact result.
-* mpmath: the same elimination over ``mpmath.mpf`` with partial pivoting at ``dps`` digits.
+* float64: ``numeric.segmented`` (tridiagonal runs factored apart, the banded core by LAPACK
+  gbtrf/gbtrs with row scaling; small systems by one ``scipy.linalg.solve_banded`` call).
+* exact: ``numeric.exact`` banded elimination with row interchanges over python-flint's ``fmpq``
+  when it is installed, over ``fractions.Fraction`` otherwise, from both ends of the peridynamic
+  region; exact result.
+* mpmath: the same elimination over ``mpmath.mpf`` with partial pivoting at the current precision.
+
+The exact and mpmath solves accept ``progress(done_rows, total_rows)``, called at most about a
+hundred times per solve (``numeric.exact``).
 
 Main entry point: :func:`solve` (dispatches on the system's arithmetic).
 """
 from __future__ import annotations
 
-from fractions import Fraction
-
 import numpy as np
-import scipy.linalg
 
 from .assemble import System
-
-
-def have_flint() -> bool:
-    try:
-        import flint  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-def banded_rows(ab: np.ndarray, lower: int, upper: int) -> list[dict[int, object]]:
-    """Rows {column: value} of a matrix stored in the solve_banded layout (nonzeros only)."""
-    n = ab.shape[1]
-    rows = [dict() for _ in range(n)]
-    for d in range(lower + upper + 1):
-        offset = upper - d
-        for j in range(max(0, offset), min(n, n + offset)):
-            value = ab[d, j]
-            if value != 0:
-                rows[j - offset][j] = value
-    return rows
-
-
-def _forward(rows: list[dict], rhs: list, lower: int, stop: int, pivot_key=None) -> None:
-    """Gaussian elimination of columns 0 .. stop-1 in place (row interchanges within the band)."""
-    n = len(rows)
-    for j in range(stop):
-        candidates = [i for i in range(j, min(n, j + lower + 1)) if rows[i].get(j, 0) != 0]
-        if not candidates:
-            raise np.linalg.LinAlgError(f"singular matrix: no pivot in column {j}")
-        p = max(candidates, key=lambda i: pivot_key(rows[i][j])) if pivot_key else candidates[0]
-        if p != j:
-            rows[j], rows[p] = rows[p], rows[j]
-            rhs[j], rhs[p] = rhs[p], rhs[j]
-        prow, pval, pr = rows[j], rows[j][j], rhs[j]
-        for i in candidates:
-            if i == j:
-                continue
-            target = rows[i]
-            if target.get(j, 0) == 0:
-                continue
-            factor = target.pop(j) / pval
-            for col, value in prow.items():
-                if col > j:
-                    target[col] = target.get(col, 0) - factor * value
-            rhs[i] = rhs[i] - factor * pr
-
-
-def _back(rows: list[dict], rhs: list, stop: int, out: list) -> None:
-    """Back substitution for rows stop-1 .. 0 of an upper-triangular part; fills ``out``."""
-    for j in range(stop - 1, -1, -1):
-        row = rows[j]
-        acc = rhs[j]
-        for col, value in row.items():
-            if col > j:
-                acc = acc - value * out[col]
-        out[j] = acc / row[j]
-
-
-def eliminate(rows: list[dict], rhs: list, lower: int, pivot_key=None, split: int | None = None) -> list:
-    """Gaussian elimination with row interchanges on sparse rows of a banded matrix.
-
-    Entries left of the diagonal that were never stored as nonzero (exact zeros) are ignored.
-
-    ``pivot_key`` picks among the candidate rows j..j+lower the one maximising it (partial
-    pivoting, for inexact numbers); with None the first nonzero is taken (exact numbers).
-
-    ``split`` = k eliminates from both ends: columns 0..k-1 top-down, then the remaining block
-    (rows and columns k..n-1, reversed, still banded) bottom-up, and meets at k. In rationals the
-    entries grow with the number of elimination steps across the peridynamic region (the pivots
-    are ratios of leading minors), and the cost of an operation with them, so splitting that
-    region in the middle roughly halves the exact solve. The result is the same exact solution.
-    """
-    n = len(rows)
-    rows = [dict(r) for r in rows]
-    rhs = list(rhs)
-    out = [None] * n
-    if split is None or not 0 < split < n - 1:
-        _forward(rows, rhs, lower, n, pivot_key)
-        _back(rows, rhs, n, out)
-        return out
-    _forward(rows, rhs, lower, split, pivot_key)
-    # The rest: rows split..n-1 now hold only columns ≥ split. Reverse rows and columns; row
-    # interchanges above may have brought fill up to lower + upper, hence the wider window.
-    last = n - 1
-    tail = [{last - c: v for c, v in rows[i].items()} for i in range(last, split - 1, -1)]
-    tail_rhs = [rhs[i] for i in range(last, split - 1, -1)]
-    width = max((max(r) - min(r) for r in tail if r), default=0)
-    tail_x = eliminate(tail, tail_rhs, width, pivot_key)
-    for k, value in enumerate(tail_x):
-        out[last - k] = value
-    _back(rows, rhs, split, out)
-    return out
-
-
-def exact_split(ab: np.ndarray, lower: int, upper: int) -> int | None:
-    """Where to meet when eliminating from both ends: the middle of the rows wider than tridiagonal."""
-    wide = np.flatnonzero(~narrow_rows(ab, lower, upper))
-    if wide.size < 4:
-        return None
-    return int(wide[wide.size // 2])
-
-
-# Below this many unknowns one LAPACK gbsv call beats the bookkeeping of the segmented solve.
-SEGMENT_MIN_SIZE = 2048
-# Runs of tridiagonal rows shorter than this stay in the banded core.
-SEGMENT_MIN_CHAIN = 64
-
-
-def _diagonal(ab: np.ndarray, upper: int, offset: int, start: int, stop: int) -> np.ndarray:
-    """A[i, i + offset] for i in start..stop-1 (zeros where the offset lies outside the band)."""
-    d = upper - offset
-    if not 0 <= d < ab.shape[0]:
-        return np.zeros(stop - start)
-    return np.array(ab[d, start + offset:stop + offset], dtype=float)
-
-
-def narrow_rows(ab: np.ndarray, lower: int, upper: int) -> np.ndarray:
-    """Boolean mask of the rows whose nonzeros all lie on the diagonals -1, 0, 1."""
-    n = ab.shape[1]
-    wide = np.zeros(n, dtype=bool)
-    for d in range(lower + upper + 1):
-        offset = upper - d                      # ab[d, j] = A[j - offset, j]
-        if abs(offset) <= 1:
-            continue
-        j0, j1 = max(0, offset), min(n, n + offset)
-        if j1 > j0:
-            wide[j0 - offset:j1 - offset] |= ab[d, j0:j1] != 0
-    return ~wide
-
-
-def _chains(narrow: np.ndarray, ab: np.ndarray, upper: int) -> list[tuple[int, int]]:
-    """Maximal runs of tridiagonal rows, each shortened by up to two rows at either end that break
-    its symmetry (a Dirichlet row, say, whose only entry is its diagonal), so that a symmetric
-    definite interior gets the LDLᵀ factors of :class:`_TridiagonalFactors`; those end rows join
-    the core. A run asymmetric further in keeps its rows (and gets LU factors)."""
-    edges = np.flatnonzero(np.diff(np.concatenate(([0], narrow.view(np.int8), [0]))))
-    above = ab[upper - 1] if upper >= 1 else np.zeros(ab.shape[1])      # above[j] = A[j − 1, j]
-    below = ab[upper + 1] if upper + 1 < ab.shape[0] else np.zeros(ab.shape[1])  # below[j] = A[j + 1, j]
-    asymmetric = lambda i: above[i + 1] != below[i]                     # A[i, i + 1] ≠ A[i + 1, i]
-    chains = []
-    for s0, t0 in zip(edges[::2].tolist(), edges[1::2].tolist()):
-        if t0 - s0 < SEGMENT_MIN_CHAIN:
-            continue
-        s, t = s0, t0
-        while s - s0 < 2 and asymmetric(s):
-            s += 1
-        while t0 - t < 2 and asymmetric(t - 2):
-            t -= 1
-        if asymmetric(s) or asymmetric(t - 2):
-            s, t = s0, t0
-        if t - s >= SEGMENT_MIN_CHAIN:
-            chains.append((s, t))
-    return chains
-
-
-def _row_scale(ab: np.ndarray, lower: int, upper: int, c0: int, c1: int) -> np.ndarray:
-    """The powers of two that bring the largest |entry| of the rows c0..c1−1 of a band
-    (solve_banded layout, ``ab[upper + i − j, j] = A[i, j]``) into [1, 2); 1 for a zero row.
-    Read along the contiguous diagonals of ``ab``."""
-    n = ab.shape[1]
-    big = np.zeros(c1 - c0)
-    for d in range(lower + upper + 1):
-        off = upper - d                                # row i has its entry of this diagonal in column i + off
-        i0, i1 = max(c0, -off), min(c1, n - off)
-        if i1 > i0:
-            np.maximum(big[i0 - c0:i1 - c0], np.abs(ab[d, i0 + off:i1 + off]), out=big[i0 - c0:i1 - c0])
-    return np.ldexp(1.0, np.where(big > 0, 1 - np.frexp(big)[1], 0))
-
-
-def _copy_scaled(block: np.ndarray, ab: np.ndarray, c0: int, c1: int, scale: np.ndarray, upper: int,
-                 chunk: int = 1 << 13) -> None:
-    """block[:, j − c0] = the band's column j, each entry times the scale of its row, for the
-    columns j = c0..c1−1; entries whose row lies outside c0..c1−1 become 0. By chunks of columns
-    (a C-order product, then one copy into the Fortran-order block)."""
-    bands = ab.shape[0]
-    pad = bands
-    padded = np.zeros(c1 - c0 + 2 * pad)
-    padded[pad:pad + c1 - c0] = scale
-    for j0 in range(c0, c1, chunk):
-        j1 = min(c1, j0 + chunk)
-        tmp = np.empty((bands, j1 - j0))
-        for d in range(bands):
-            first = j0 - (upper - d) - c0 + pad            # the row of ab[d, j0], in padded
-            np.multiply(ab[d, j0:j1], padded[first:first + j1 - j0], out=tmp[d])
-        block[:, j0 - c0:j1 - c0] = tmp
-
-
-class _TridiagonalFactors:
-    """LAPACK factors of one tridiagonal run: LDLᵀ (pttrf) when the run is symmetric and definite,
-    as the finite-difference runs are (E/h² · (1, −2, 1), negated to be positive definite), else
-    LU with partial pivoting (gttrf). pttrs costs half of gttrs (no pivots, two arrays)."""
-
-    def __init__(self, dl: np.ndarray, d: np.ndarray, du: np.ndarray):
-        self.sign = -1.0 if d.size and d[0] < 0 else 1.0
-        if np.array_equal(dl, du):
-            pd, pe, info = scipy.linalg.lapack.dpttrf(self.sign * d, self.sign * du)
-            if info == 0:
-                self.kind, self.factors = "pt", (pd, pe)
-                return
-        factors = scipy.linalg.lapack.dgttrf(dl, d, du)
-        if factors[-1] != 0:
-            raise np.linalg.LinAlgError("singular tridiagonal run")
-        self.kind, self.factors = "gt", factors[:-1]
-
-    def solve(self, rhs: np.ndarray) -> np.ndarray:
-        if self.kind == "pt":
-            x, info = scipy.linalg.lapack.dpttrs(*self.factors, self.sign * rhs)
-        else:
-            x, info = scipy.linalg.lapack.dgttrs(*self.factors, rhs)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"tridiagonal solve failed with info = {info}")
-        return x
-
-
-class SegmentedLU:
-    """Factors of a banded float64 matrix split into tridiagonal runs and a banded core.
-
-    The coupled systems are banded with the full width l + u only near the interfaces; the
-    finite-difference regions are tridiagonal. Each maximal run C = [s, t) of tridiagonal rows is
-    factored on its own (:class:`_TridiagonalFactors`: LAPACK pttrf or gttrf; it touches the rest
-    only through columns s - 1 and t), and
-    its Schur complement (block Gaussian elimination) is added to the banded "core" of the
-    remaining rows, which keeps the core's band (l, u): only rows within l (u) of the run touch
-    its columns. The core, about a third of the unknowns for the paper's geometry, is factored
-    by LAPACK gbtrf with partial pivoting. Factoring costs O(N_chain + N_core l (l + u)); each
-    :meth:`solve` O(N_chain + N_core (2l + u)). Memory O(N_core (2l + u + 1) + 7 N_chain) on top
-    of ``ab``, which is not modified. Without a long run (or when a run is singular) the whole
-    band is factored by gbtrf. Factor once, solve many (iterative refinement).
-    """
-
-    def __init__(self, ab: np.ndarray, lower: int, upper: int):
-        n = ab.shape[1]
-        self.n, self.lower, self.upper = n, lower, upper
-        chains = _chains(narrow_rows(ab, lower, upper), ab, upper) if max(lower, upper) < SEGMENT_MIN_CHAIN else []
-        self.runs = []
-        if chains:
-            try:
-                self._factor_segmented(ab, chains)
-                return
-            except np.linalg.LinAlgError:
-                self.runs = []                  # a singular run (or no core): factor the whole band
-        self.core = np.arange(n)
-        work = np.zeros((2 * lower + upper + 1, n), order="F")
-        self.scale = _row_scale(ab, lower, upper, 0, n)
-        _copy_scaled(work[lower:], ab, 0, n, self.scale, upper)
-        self._factor_core(work)
-
-    def _factor_core(self, work: np.ndarray) -> None:
-        """gbtrf of the core (``work`` in its padded layout), whose rows the callers have scaled by
-        powers of two (exact, ``self.scale``) to a largest entry in [1, 2): partial pivoting then
-        compares rows on their own scale. Unscaled, MDCM's displacement rows (entries 1) sit
-        beside peridynamic rows (E/h²), the factors' backward error is relative to the largest
-        rows only, and iterative refinement with them stops contracting near 10⁶ unknowns
-        (numeric.delta)."""
-        gbtrf, = scipy.linalg.get_lapack_funcs(("gbtrf",), (work,))
-        self.lu, self.piv, info = gbtrf(work, self.lower, self.upper, overwrite_ab=True)
-        if info > 0:
-            raise np.linalg.LinAlgError(f"singular matrix: zero pivot in column {info - 1}")
-
-    def _factor_segmented(self, ab: np.ndarray, chains) -> None:
-        n, lower, upper = self.n, self.lower, self.upper
-        in_core = np.ones(n, dtype=bool)
-        for s, t in chains:
-            in_core[s:t] = False
-        core = np.flatnonzero(in_core)
-        if core.size == 0:                   # nothing wider than tridiagonal: factor the band whole
-            raise np.linalg.LinAlgError("no banded core")
-        pos = np.full(n, -1, dtype=np.int64)
-        pos[core] = np.arange(core.size)
-        # The core in the padded gbtrf layout: work[l + u + pi - pj, pj] = s_pi A[core[pi], core[pj]],
-        # s the row scale. Core intervals are separated by runs longer than the band, so no entry
-        # couples two of them and each copies as one block (_copy_scaled, which clears the
-        # entries whose row lies outside the block).
-        work = np.zeros((2 * lower + upper + 1, core.size), order="F")
-        self.scale = np.ones(core.size)
-        edges = np.flatnonzero(np.diff(np.concatenate(([0], in_core.view(np.int8), [0]))))
-        for c0, c1 in zip(edges[::2].tolist(), edges[1::2].tolist()):
-            scale = _row_scale(ab, lower, upper, c0, c1)
-            self.scale[pos[c0]:pos[c0] + c1 - c0] = scale
-            _copy_scaled(work[lower:, pos[c0]:pos[c0] + c1 - c0], ab, c0, c1, scale, upper)
-        for s, t in chains:
-            dl, dd, du = (_diagonal(ab, upper, o, s + (o < 0), t - (o > 0)) for o in (-1, 0, 1))
-            factors = _TridiagonalFactors(dl, dd, du)
-            # The run's couplings A[s, s - 1] e_0 and A[t - 1, t] e_last to the core columns s - 1
-            # and t (absent at the ends of the matrix), solved once: Z = A_CC⁻¹ [couplings].
-            links = [col for col in (s - 1, t) if 0 <= col < n]
-            rhs = np.zeros((t - s, max(1, len(links))), order="F")
-            for c, col in enumerate(links):
-                if col < s:
-                    rhs[0, c] = _diagonal(ab, upper, -1, s, s + 1)[0]
-                else:
-                    rhs[-1, c] = _diagonal(ab, upper, 1, t - 1, t)[0]
-            Z = factors.solve(rhs)
-            # Core rows that touch the run, and the run's columns they touch (A_re).
-            rows = np.concatenate((np.arange(max(0, s - upper), s), np.arange(t, min(n, t + lower))))
-            rows = rows[in_core[rows]]
-            edge = np.unique(np.concatenate((np.arange(s, min(t, s + upper)), np.arange(max(s, t - lower), t))))
-            off = edge[None, :] - rows[:, None]                       # column − row
-            inside = (off >= -lower) & (off <= upper)
-            A_re = np.where(inside, ab[np.clip(upper - off, 0, lower + upper), edge[None, :]], 0.0)
-            corr = A_re @ Z[edge - s]                                 # rows × links
-            for c, col in enumerate(links):
-                work[lower + upper + pos[rows] - pos[col], pos[col]] -= corr[:, c] * self.scale[pos[rows]]
-            self.runs.append((s, t, factors, Z, links, pos[rows], edge - s, A_re))
-        self.core = core
-        self._factor_core(work)
-
-    def solve(self, b: np.ndarray) -> np.ndarray:
-        b = np.asarray(b, dtype=float)
-        gbtrs, = scipy.linalg.get_lapack_funcs(("gbtrs",), (self.lu,))
-        bc = b[self.core]                       # a copy (fancy indexing)
-        partial = []
-        for s, t, factors, Z, links, prow, redge, A_re in self.runs:
-            y = factors.solve(b[s:t])
-            bc[prow] -= A_re @ y[redge]
-            partial.append(y)
-        bc *= self.scale
-        xc, info = gbtrs(self.lu, self.lower, self.upper, bc, self.piv)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"gbtrs failed with info = {info}")
-        if not self.runs:
-            return xc
-        x = np.empty(self.n)
-        x[self.core] = xc
-        for (s, t, factors, Z, links, prow, redge, A_re), y in zip(self.runs, partial):
-            for c, col in enumerate(links):
-                y -= Z[:, c] * x[col]
-            x[s:t] = y
-        return x
-
-
-def uses_segmented(ab: np.ndarray, lower: int, upper: int) -> bool:
-    """Whether :func:`solve_banded_segmented` factors this band with :class:`SegmentedLU`: at least
-    SEGMENT_MIN_SIZE unknowns and wider than tridiagonal (else one LAPACK gbsv/gtsv call is faster)."""
-    return ab.shape[1] >= SEGMENT_MIN_SIZE and max(lower, upper) > 1
-
-
-def solve_banded_segmented(ab: np.ndarray, lower: int, upper: int, b: np.ndarray) -> np.ndarray:
-    """Solve A x = b, A in the solve_banded layout, with :class:`SegmentedLU`.
-
-    Small systems (< SEGMENT_MIN_SIZE unknowns), tridiagonal ones (scipy calls gtsv) and several
-    right-hand sides go to ``scipy.linalg.solve_banded`` directly. ``ab`` is not modified.
-    """
-    b = np.asarray(b, dtype=float)
-    if b.ndim != 1 or not uses_segmented(ab, lower, upper):
-        return scipy.linalg.solve_banded((lower, upper), ab, b, check_finite=False)
-    return SegmentedLU(ab, lower, upper).solve(b)
+from .exact import banded_rows, eliminate, eliminate_exact, exact_split, have_flint
+from .segmented import solve_banded_segmented
 
 
 def solve_float(system: System) -> np.ndarray:
@@ -377,30 +26,27 @@ def solve_float(system: System) -> np.ndarray:
     return solve_banded_segmented(system.ab, system.lower, system.upper, system.rhs)
 
 
-def solve_exact(system: System, use_flint: bool | None = None) -> np.ndarray:
-    """Exact solution as an object array of Fractions."""
+def solve_exact(system: System, use_flint: bool | None = None, progress=None) -> np.ndarray:
+    """Exact solution as an object array of Fractions (python-flint unless ``use_flint`` is False
+    or it is not installed)."""
     use_flint = have_flint() if use_flint is None else use_flint
     rows = banded_rows(system.ab, system.lower, system.upper)
-    rhs = list(system.rhs)
     split = exact_split(system.ab, system.lower, system.upper)
-    if use_flint:
-        import flint
-        conv = lambda v: flint.fmpq(v.numerator, v.denominator) if not isinstance(v, int) else flint.fmpq(v)
-        rows = [{c: conv(v) for c, v in r.items()} for r in rows]
-        result = eliminate(rows, [conv(v) for v in rhs], system.lower, split=split)
-        return np.array([Fraction(int(v.p), int(v.q)) for v in result], dtype=object)
-    return np.array(eliminate(rows, rhs, system.lower, split=split), dtype=object)
+    x = eliminate_exact(rows, list(system.rhs), system.lower, split, use_flint, progress)
+    return np.array(x, dtype=object)
 
 
-def solve_mpmath(system: System) -> np.ndarray:
+def solve_mpmath(system: System, progress=None) -> np.ndarray:
     """mpmath solution at the current mpmath precision (set it with mpmath.workdps)."""
     rows = banded_rows(system.ab, system.lower, system.upper)
-    return np.array(eliminate(rows, list(system.rhs), system.lower, pivot_key=abs), dtype=object)
+    return np.array(eliminate(rows, list(system.rhs), system.lower, pivot_key=abs, progress=progress), dtype=object)
 
 
-def solve(system: System) -> np.ndarray:
+def solve(system: System, progress=None) -> np.ndarray:
+    """The solution in the system's arithmetic; ``progress`` as in :func:`solve_exact` (the
+    float64 solve does not report)."""
     if system.arithmetic == "float64":
         return solve_float(system)
     if system.arithmetic == "exact":
-        return solve_exact(system)
-    return solve_mpmath(system)
+        return solve_exact(system, progress=progress)
+    return solve_mpmath(system, progress=progress)

@@ -1,7 +1,10 @@
 """The ``pdcouple`` command line: solve, run, codegen, vmax, taylor.
 
-Bad input ends with one line ``pdcouple: error: ARGUMENT: RULE`` on stderr and exit status 2.
-Main entry point: :func:`main`.
+Bad input ends with one line ``pdcouple: error: ARGUMENT: RULE`` on stderr and exit status 2;
+errors raised by the core name a model field and are worded here as the flag
+(:func:`pdcouple.vocabulary.worded`). Every command prints one JSON object (JSON Lines where it
+prints several) with ``--json``. Start-up imports neither numpy, scipy nor sympy: each command
+imports what it needs when it runs. Main entry point: :func:`main`.
 """
 from __future__ import annotations
 
@@ -13,6 +16,7 @@ import sys
 from pdcouple.symbolic.errors import InputError
 
 from .options import SOLVE_OPTIONS
+from .vocabulary import worded
 
 
 class _Parser(argparse.ArgumentParser):
@@ -20,50 +24,40 @@ class _Parser(argparse.ArgumentParser):
         raise InputError(self.prog, message)
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("pdcouple")
+    except PackageNotFoundError:
+        return "unknown"
+
+
 def _parser() -> argparse.ArgumentParser:
+    from .symbolic_cli import add_taylor_arguments, add_vmax_arguments
     parser = _Parser(prog="pdcouple", description="Verify local–nonlocal coupling methods on a 1D bar.")
+    parser.add_argument("--version", action="version", version=f"pdcouple {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     solve = sub.add_parser("solve", help="solve coupled systems and report Δ_max (eqs. 65–67)")
     for opt in SOLVE_OPTIONS:
-        solve.add_argument(opt.name, default=opt.default, help=f"{opt.help} (default {opt.default})")
-    solve.add_argument("--json", action="store_true", help="print one JSON object per combination (JSON Lines)")
+        solve.add_argument(opt.flag, dest=opt.field, default=None, help=f"{opt.help} (default {opt.default})")
+    solve.add_argument("--json", action="store_true", help="print one JSON object per combination (JSON Lines; "
+                                                           "default: a Markdown table)")
 
-    codegen = sub.add_parser("codegen", help="write, check or show the generated assembly modules")
-    codegen.add_argument("action", nargs="?", choices=("write", "show"), default="write")
-    codegen.add_argument("--check", action="store_true", help="exit 1 when a committed module is stale")
-    codegen.add_argument("--method", default="MSCM")
-    codegen.add_argument("--bc", default="mixed")
-    codegen.add_argument("--m", default="2")
-    codegen.add_argument("--variant", default="text")
+    run = sub.add_parser("run", help="run a scene file: only the outputs it asks for")
+    run.add_argument("scene", help="scene file (TOML), see docs/scenes.md")
+    run.add_argument("--json", action="store_true", help="print one JSON object with results and `computed` "
+                                                         "(default: Markdown tables)")
+    run.add_argument("--out", default=None, help="directory for figures (PNG, PDF) and tables (Markdown, CSV) "
+                                                 "(default: write nothing)")
+    run.add_argument("--quiet", action="store_true", help="no progress bar; with --out, no tables on stdout "
+                                                          "(default: a progress bar on a terminal)")
 
-    from .scene_cli import add_run_arguments
-    from .vmax import add_taylor_arguments, add_vmax_arguments
-    add_run_arguments(sub.add_parser("run", help="run a scene file: only the outputs it asks for"))
+    from .codegen_cli import add_codegen_arguments
+    add_codegen_arguments(sub.add_parser("codegen", help="write, check or show the generated assembly modules"))
     add_vmax_arguments(sub.add_parser("vmax", help="closed-form modeling error v(x), v_max, x_max (section 3.2)"))
     add_taylor_arguments(sub.add_parser("taylor", help="Taylor expansion of an operator or stencil"))
     return parser
-
-
-def _codegen(args) -> int:
-    from pdcouple.symbolic import codegen
-    from pdcouple.symbolic.numbers import parse_int
-    if args.action == "show":
-        m = parse_int(args.m, "--m", minimum=1, maximum=4096)
-        print(codegen.generate(args.method, args.bc, m, args.variant), end="")
-        return 0
-    if args.check:
-        problems = codegen.check_shipped()
-        for line in problems:
-            print(line)
-        if problems:
-            print(f"{len(problems)} generated module(s) out of date: run `pdcouple codegen`", file=sys.stderr)
-            return 1
-        print("generated modules are up to date")
-        return 0
-    written = codegen.write_shipped()
-    print(f"wrote {len(written)} module(s) under {codegen.SHIPPED_DIR}")
-    return 0
 
 
 def _numerical_failure(exc: BaseException) -> bool:
@@ -72,28 +66,36 @@ def _numerical_failure(exc: BaseException) -> bool:
     return isinstance(exc, (np.linalg.LinAlgError, FloatingPointError, OverflowError, ZeroDivisionError))
 
 
+def _command(args) -> int:
+    if args.command == "solve":
+        from .solve_cli import run_solve
+        return run_solve(args)
+    if args.command == "codegen":
+        from .codegen_cli import run_codegen
+        return run_codegen(args)
+    if args.command == "run":
+        from .scene_cli import run_scene_command
+        return run_scene_command(args)
+    if args.command == "vmax":
+        from .records import check_finite
+        from .symbolic_cli import run_vmax
+        result = check_finite(run_vmax(vars(args)))
+        print(json.dumps(result, allow_nan=False) if args.json else "\n".join(f"{k}: {v}" for k, v in result.items()))
+        return 0
+    from .symbolic_cli import taylor_report
+    report = taylor_report(vars(args))
+    print(json.dumps(report) if args.json else report["text"])
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
+    import warnings
     try:
+        warnings.simplefilter("ignore", RuntimeWarning)   # non-finite values are refused, not warned about
         args = _parser().parse_args(argv)
-        if args.command == "solve":
-            from .report import run_solve
-            return run_solve(args)
-        if args.command == "codegen":
-            return _codegen(args)
-        if args.command == "run":
-            from .scene_cli import run_scene_command
-            return run_scene_command(args)
-        if args.command == "vmax":
-            from .vmax import run_vmax
-            result = run_vmax(vars(args))
-            print(json.dumps(result) if args.json else "\n".join(f"{k}: {v}" for k, v in result.items()))
-            return 0
-        if args.command == "taylor":
-            from .vmax import run_taylor
-            print(run_taylor(vars(args)))
-            return 0
+        return _command(args)
     except InputError as exc:
-        print(f"pdcouple: error: {exc}", file=sys.stderr)
+        print(f"pdcouple: error: {worded(exc, 'cli')}", file=sys.stderr)
         return 2
     except (ArithmeticError, ValueError) as exc:
         if not _numerical_failure(exc):
@@ -108,7 +110,6 @@ def main(argv: list[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 1
-    return 0
 
 
 if __name__ == "__main__":

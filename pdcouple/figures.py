@@ -21,17 +21,19 @@ from fractions import Fraction
 
 import numpy as np
 
-from .scenes import Scene
+from .products import register
+from .vocabulary import FIGURES
 
 STYLE = {"FDM": "k", "MDCM": "tab:blue", "MSCM": "tab:orange", "VHCM": "tab:green"}
 
 
-def figure_needs(name: str, scene: Scene, b) -> list:
-    from .graph import key
+def figure_needs(name: str, scene, b) -> list:
+    from .products import key
     s = scene
     if name == "fig3":
         horizons = ["MDCM"] + (["VHCM"] if "VHCM" in s.methods else [])
-        return [b.vmax_key(method, p, s.fixed_delta) for p in s.problems for method in horizons]
+        keys = (b.vmax_key(method, p, s.fixed_delta) for p in s.problems for method in horizons)
+        return [k for k in keys if k is not None]
     if name == "fig10":
         return [b.solve_key(method, p, s.fixed_delta, s.fixed_m) for p in s.problems for method in s.methods]
     if name in ("fig11", "fig12", "fig13"):
@@ -72,11 +74,10 @@ def _fig3(ax_row, s, b, values):
 
 
 def _fig10(ax_row, s, b, values):
-    from .graph import key
     for ax, p in zip(ax_row, s.problems):
-        ref = values[key("reference", bc=p.bc, solution=p.solution, h=s.fixed_delta / s.fixed_m, arithmetic=s.arithmetic)]
-        x = np.array(ref.loads.x, dtype=float)
-        ax.plot(x, np.array(ref.loads.u, dtype=float), "k-", lw=1, label="exact")
+        ref = values[b.reference_key(p.bc, p.solution, s.fixed_delta / s.fixed_m)]
+        x = np.array(ref.data.x, dtype=float)
+        ax.plot(x, np.array(ref.data.u, dtype=float), "k-", lw=1, label="exact")
         for i, method in enumerate(s.methods):
             r = values[b.solve_key(method, p, s.fixed_delta, s.fixed_m)]
             ax.plot(x[i::3], np.array(r.u_cm, dtype=float)[i::3], "o", ms=3, color=STYLE[method], label=method)
@@ -136,7 +137,7 @@ def _fig15(ax_row, s, b, values):
         ax.legend(fontsize=6)
 
 
-def render(name: str, scene: Scene, b, values) -> dict:
+def render(name: str, scene, b, values) -> dict:
     """Draw figure ``name``; return {'png': bytes, 'pdf': bytes}."""
     from matplotlib.figure import Figure  # no pyplot: no global backend or figure state
     s = scene
@@ -152,7 +153,10 @@ def render(name: str, scene: Scene, b, values) -> dict:
         fig = Figure(figsize=(4.5 * len(s.problems), 3.4))
         axes = fig.subplots(1, len(s.problems), squeeze=False)
         {"fig3": _fig3, "fig10": _fig10, "fig15": _fig15}[name](axes[0], s, b, values)
-    fig.suptitle(f"{s.title}", fontsize=9)
+    unconverged = [v for v in values.values() if getattr(v, "converged", None) is False
+                   and getattr(v, "problem", None) in s.problems]
+    fig.suptitle(f"{s.title}" + (f" — NOT CONVERGED: {len(unconverged)} Δ may be inaccurate" if unconverged else ""),
+                 fontsize=9, color="red" if unconverged else "black")
     fig.tight_layout()
     out = {}
     for fmt in ("png", "pdf"):
@@ -160,3 +164,20 @@ def render(name: str, scene: Scene, b, values) -> dict:
         fig.savefig(buffer, format=fmt, dpi=120, metadata={"CreationDate": None} if fmt == "pdf" else None)
         out[fmt] = buffer.getvalue()
     return out
+
+
+class Figure:
+    """A figure product: drawn only when its files are written (:meth:`render`), never otherwise."""
+
+    def __init__(self, name: str, scene, ctx, values: dict):
+        self.name, self.scene, self.ctx = name, scene, ctx
+        self.values = values          # the run's products; the figure reads those it needs
+
+    def render(self) -> dict:
+        """{'png': bytes, 'pdf': bytes}."""
+        return render(self.name, self.scene, self.ctx, self.values)
+
+
+@register("figure", needs=lambda k, ctx: figure_needs(k["name"], ctx.scene, ctx))
+def _figure(k, ctx, values):
+    return Figure(k["name"], ctx.scene, ctx, values)

@@ -1,75 +1,67 @@
-"""The one table of ``pdcouple solve``'s options: name, help, default, parser.
+"""The one table of ``pdcouple solve``'s options: flag, model field, help, default, parser.
 
-Each entry parses a raw string (or a sequence) into the exact value the cases use, raising
-``InputError`` that names the argument; the argparse parser and the solve report are built from
-it. Scene files have their own schema, checked against TOML types (:mod:`pdcouple.scenes`).
+Each entry parses a raw string (or a sequence) into the exact value the problem model takes
+(:mod:`pdcouple.model`), raising ``InputError`` that names the model field; the CLI words it as
+the flag. The argparse parser and the scene built from the flags both come from this table.
+Plain Python (no numpy, scipy or sympy), so ``pdcouple --help`` starts fast.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Callable
 
+from pdcouple.symbolic import vocabulary as words
 from pdcouple.symbolic.errors import InputError
-from pdcouple.symbolic.layouts import BCS, METHODS, VARIANTS
 from pdcouple.symbolic.numbers import parse_int, parse_positive, parse_rational, split_list
 
-from .cases import DELTA_METHODS, parse_arithmetic
+
+def _items(text, name: str) -> list:
+    items = split_list(text) if isinstance(text, str) else list(text)
+    if not items:
+        raise InputError(name, "needs at least one value")
+    return items
 
 
-def _choices(name: str, allowed: tuple[str, ...]):
-    def parse(text):
-        items = split_list(text) if isinstance(text, str) else list(text)
-        if not items:
-            raise InputError(name, f"needs at least one of {', '.join(allowed)}")
-        for item in items:
-            if item not in allowed:
-                raise InputError(name, f"unknown value {item!r}; choose from {', '.join(allowed)}")
-        return items
-    return parse
+def _methods(text):
+    return list(dict.fromkeys(words.method(item) for item in _items(text, "method")))
 
 
-def _one_of(name: str, allowed: tuple[str, ...]):
-    def parse(text):
-        if text not in allowed:
-            raise InputError(name, f"unknown value {text!r}; choose from {', '.join(allowed)}")
-        return text
-    return parse
+def _deltas(text):
+    return list(dict.fromkeys(parse_positive(item, "delta") for item in _items(text, "delta")))
 
 
-def _list(name: str, parse_item):
-    """A comma-separated list (or a sequence), each item parsed by ``parse_item(item, name)``."""
-    def parse(text):
-        items = split_list(text) if isinstance(text, str) else list(text)
-        if not items:
-            raise InputError(name, "needs at least one value")
-        return [parse_item(item, name) for item in items]
-    return parse
-
-
-def _ratio(item, name):
-    return parse_int(item, name, minimum=1, maximum=4096)
+def _ms(text):
+    return list(dict.fromkeys(parse_int(item, "m", minimum=1, maximum=4096) for item in _items(text, "m")))
 
 
 @dataclass(frozen=True)
 class Option:
-    name: str
+    flag: str
+    field: str
     help: str
     default: object
     parse: Callable
 
 
 SOLVE_OPTIONS = (
-    Option("--method", "comma-separated methods: " + ", ".join(METHODS), "MDCM,MSCM,VHCM", _choices("--method", METHODS)),
-    Option("--bc", "boundary conditions: " + " or ".join(BCS), "mixed", _one_of("--bc", BCS)),
-    Option("--solution", "manufactured solution u(x), e.g. 'x**4'", "x**4", lambda t: t),
-    Option("--length", "bar length ℓ (exact rational)", "3", lambda t: parse_positive(t, "--length")),
-    Option("--a", "left interface a", "1", lambda t: parse_rational(t, "--a")),
-    Option("--b", "right interface b", "2", lambda t: parse_rational(t, "--b")),
-    Option("--delta", "comma-separated horizons δ, e.g. 1/8,1/16", "1/8", _list("--delta", parse_positive)),
-    Option("--m", "comma-separated ratios m = δ/h", "2", _list("--m", _ratio)),
-    Option("--E", "modulus of elasticity", "1", lambda t: parse_positive(t, "--E")),
-    Option("--variant", "MSCM discretization: text or published", "text", _one_of("--variant", VARIANTS)),
-    Option("--arithmetic", "float64, exact or mpmath:DIGITS", "float64", parse_arithmetic),
-    Option("--delta-method", "float64 Δ: stable (correction solve with refinement) or naive (subtract two solves)",
-           "stable", _one_of("--delta-method", DELTA_METHODS)),
+    Option("--method", "method", "comma-separated methods: " + ", ".join(words.METHODS), "MDCM,MSCM,VHCM", _methods),
+    Option("--bc", "bc", "boundary conditions: mixed (alias neumann) or dirichlet", "mixed", words.bc),
+    Option("--solution", "solution", "manufactured solution u(x), e.g. 'x**4'", "x**4", lambda t: t),
+    Option("--length", "length", "bar length ℓ (exact: 3, 7/2 or 3.5)", "3", lambda t: parse_positive(t, "length")),
+    Option("--a", "a", "left interface a of the nonlocal patch", "1", lambda t: parse_rational(t, "a")),
+    Option("--b", "b", "right interface b of the nonlocal patch", "2", lambda t: parse_rational(t, "b")),
+    Option("--delta", "delta", "comma-separated horizons δ, e.g. 1/8,1/16", "1/8", _deltas),
+    Option("--m", "m", "comma-separated ratios m = δ/h", "2", _ms),
+    Option("--E", "E", "modulus of elasticity", "1", lambda t: parse_positive(t, "E")),
+    Option("--variant", "variant", "MSCM discretization: text, published, or paper (text for m < 4, published "
+           "for m ≥ 4, as the paper's tables)", "text", words.variant),
+    Option("--arithmetic", "arithmetic", "float64, exact or mpmath:DIGITS", "float64", lambda t: t),
+    Option("--delta-method", "delta_method", "float64 Δ: stable (correction solve with refinement) or naive "
+           "(subtract two solves)", "stable", words.delta_method),
 )
+
+
+def parse_options(values: dict) -> dict:
+    """{field: parsed value} from {field: raw string} (defaults filled in)."""
+    return {opt.field: opt.parse(values.get(opt.field, opt.default) if values.get(opt.field) is not None
+                                 else opt.default) for opt in SOLVE_OPTIONS}

@@ -4,28 +4,30 @@
 returns a frozen :class:`Scene` with exact inputs (``fractions.Fraction``). Numbers are written as
 strings ("1/8", "3", "0.125" – decimals are read exactly) or TOML integers; TOML floats are
 rejected, because a binary float such as 0.1 is not the number the user typed. Every problem is
-reported as one :class:`~symbolic.errors.InputError` whose text reads
-``FILE: [section] key = value RULE``. Geometry is checked with :func:`pdcouple.cases.grid_sizes`
-for every (method, δ, m) the scene asks for (section 5.1, eq. 30), so a scene that loads can run.
+reported as one :class:`~pdcouple.symbolic.errors.InputError` whose text reads
+``FILE: [section] key = value RULE``. A scene is a set of problems of the model
+(:mod:`pdcouple.model`: one per boundary condition) crossed with methods, δ and m; geometry is
+checked with :func:`pdcouple.model.geometry` for every combination the scene asks for (section
+5.1, eq. 30), so a scene that loads can run. The words are those of the CLI
+(:mod:`pdcouple.symbolic.vocabulary`): ``right`` is ``neumann`` (alias of ``mixed``) or
+``dirichlet``; ``[methods] variant`` (alias ``mscm_variant``) is a variant, the rule ``paper`` or
+a table by m; ``use`` may include ``FDM``.
 """
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from pathlib import Path
 
+from pdcouple.symbolic import vocabulary as words
 from pdcouple.symbolic.errors import InputError
 from pdcouple.symbolic.numbers import fraction_str, parse_rational
 
-from .cases import Case, grid_sizes, manufactured_solution, parse_arithmetic
+from . import model
+from .vocabulary import FIELDS, OUTPUTS, field_of
 
-BC_NAMES = {"neumann": "mixed", "dirichlet": "dirichlet"}
-COUPLING_METHODS = ("MDCM", "MSCM", "VHCM")
-TABLE_OUTPUTS = ("solution", "delta", "delta_max", "v_max", "relative_error", "condition_number",
-                 "delta_convergence", "m_convergence", "kappa_study", "generated_code")
-FIGURES = ("fig3", "fig10", "fig11", "fig12", "fig13", "fig14", "fig15")
-OUTPUTS = TABLE_OUTPUTS + FIGURES
+BC_NAMES = dict(words.BC_ALIASES)
 
 # section → key → (kind, required); kinds are checked by _value below.
 SCHEMA = {
@@ -36,8 +38,9 @@ SCHEMA = {
     "boundary": {"right": ("bc_list", True)},
     "nonlocal": {"a": ("rational", True), "b": ("rational", True), "delta": ("rational_list", True),
                  "m": ("int_list", True)},
-    "methods": {"use": ("method_list", False), "mscm_variant": ("variant_rule", False),
-                "arithmetic": ("str", False)},
+    "methods": {"use": ("method_list", False), "variant": ("variant_rule", False),
+                "mscm_variant": ("variant_rule", False), "arithmetic": ("str", False),
+                "delta_method": ("str", False)},
     "output": {"want": ("output_list", True)},
     "study": {"fixed_m": ("int", False), "fixed_delta": ("rational", False)},
     "kappa": {"c": ("rational_list", False), "c_min": ("rational", False), "c_max": ("rational", False),
@@ -47,52 +50,62 @@ SCHEMA = {
 
 
 @dataclass(frozen=True)
-class Problem:
-    """One boundary-value problem of the scene: BC ('mixed' or 'dirichlet') and solution u(x)."""
-
-    bc: str
-    solution: str
-
-    @property
-    def right(self) -> str:
-        return "neumann" if self.bc == "mixed" else "dirichlet"
-
-
-@dataclass(frozen=True)
 class Scene:
+    """A scene: its problems (one per boundary condition) × methods × δ × m, and the outputs wanted."""
+
     path: str
     title: str
-    length: Fraction
-    E: Fraction
-    a: Fraction
-    b: Fraction
-    problems: tuple[Problem, ...]
+    problems: tuple[model.Problem, ...]
     deltas: tuple[Fraction, ...]
     ms: tuple[int, ...]
     methods: tuple[str, ...]
-    variants: tuple[tuple[str, str], ...]
-    arithmetic: str
-    dps: int
+    variants: object
+    options: model.SolverOptions
     outputs: tuple[str, ...]
     fixed_m: int
     fixed_delta: Fraction
-    kappa_c: tuple[Fraction, ...]
-    kappa_methods: tuple[str, ...]
-    dense_max: int
-    conditioning_ms: tuple[int, ...]
+    kappa_c: tuple[Fraction, ...] = ()
+    kappa_methods: tuple[str, ...] = ()
+    dense_max: int = 3000
+    conditioning_ms: tuple[int, ...] = ()
     raw: dict = field(default_factory=dict, compare=False, hash=False, repr=False)
 
-    def variant(self, method: str, m: int) -> str:
-        """The MSCM discretization for this m (``mscm_variant``); 'text' for other methods."""
-        if method != "MSCM":
-            return "text"
-        rule = dict(self.variants)
-        return rule.get(str(m), rule.get("default", "text"))
+    @property
+    def length(self) -> Fraction:
+        return self.problems[0].length
 
-    def case(self, method: str, problem: Problem, delta: Fraction, m: int, kappa_factor=Fraction(1),
-             arithmetic: str | None = None) -> Case:
-        return Case(method, problem.bc, self.length, self.a, self.b, delta, m, problem.solution, self.E,
-                    self.variant(method, m), arithmetic or self.arithmetic, self.dps or 50, kappa_factor)
+    @property
+    def E(self) -> Fraction:
+        return self.problems[0].E
+
+    @property
+    def a(self) -> Fraction:
+        return self.problems[0].patch.a
+
+    @property
+    def b(self) -> Fraction:
+        return self.problems[0].patch.b
+
+    @property
+    def arithmetic(self) -> str:
+        return self.options.arithmetic
+
+    def variant(self, method: str, m: int) -> str | None:
+        """The MSCM discretization for this m (``variant``); None for the other methods."""
+        return words.variant_for(method, m, self.variants)
+
+    def problem(self, bc: str, solution: str) -> model.Problem:
+        base = next((p for p in self.problems if p.bc == bc), self.problems[0])
+        return replace(base, bc=bc, solution=solution)
+
+    def discretization(self, method: str, delta: Fraction, m: int, kappa_factor=Fraction(1)) -> model.Discretization:
+        return model.Discretization(method=method, delta=delta, m=m, variant=self.variant(method, m),
+                                    kappa_factor=kappa_factor)
+
+    def polynomial(self, problem: model.Problem) -> bool:
+        """Whether v_max has a closed form (section 3.2): a polynomial manufactured solution."""
+        from .loads import manufactured_solution
+        return manufactured_solution(problem.solution, problem.E).is_polynomial
 
 
 def _show(value) -> str:
@@ -134,7 +147,9 @@ class _Checker:
             self.fail(section, key, value, "must be an integer in [1, 4096]")
         return value
 
-    def listed(self, section, key, value, item):
+    def listed(self, section, key, value, item, strict: bool = False):
+        if strict and not isinstance(value, list):
+            self.fail(section, key, value, f"must be a list, e.g. {key} = [{_show(value)!r}]".replace("'", '"'))
         items = value if isinstance(value, list) else [value]
         if not items:
             self.fail(section, key, value, "needs at least one value")
@@ -158,6 +173,8 @@ def _read(path: str) -> dict:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(name, f"is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise InputError(name, "is nested too deeply to be a scene file (arrays or tables within each other)") from None
 
 
 def _check_keys(check: _Checker, data: dict) -> None:
@@ -180,7 +197,7 @@ def _check_keys(check: _Checker, data: dict) -> None:
                 check.fail(section, key, None, f"is required in [{section}]")
 
 
-def _solutions(check: _Checker, load: dict, problems_bc: list[str], E: Fraction, length: Fraction) -> list[Problem]:
+def _solutions(check: _Checker, load: dict, problems_bc: list[str], E: Fraction, length: Fraction) -> list[tuple]:
     has_solution, has_force = "solution" in load, "body_force" in load
     if has_solution == has_force:
         check.fail("load", "solution", load.get("solution"), "or body_force: give exactly one of them")
@@ -191,15 +208,16 @@ def _solutions(check: _Checker, load: dict, problems_bc: list[str], E: Fraction,
                                                     "use body_force instead of solution")
         value = load["solution"]
         if isinstance(value, dict):
+            keyed = {}
             for key in value:
                 if key not in BC_NAMES:
                     check.fail("load", f"solution.{key}", value[key], "must be keyed by neumann or dirichlet")
+                keyed[BC_NAMES[key]] = value[key]
             texts = {}
             for bc in problems_bc:
-                right = "neumann" if bc == "mixed" else "dirichlet"
-                if right not in value:
-                    check.fail("load", "solution", value, f"needs an entry for {right}")
-                texts[bc] = value[right]
+                if bc not in keyed:
+                    check.fail("load", "solution", value, f"needs an entry for {words.right_end(bc)}")
+                texts[bc] = keyed[bc]
         else:
             texts = {bc: value for bc in problems_bc}
         for bc, text in texts.items():
@@ -214,14 +232,13 @@ def _solutions(check: _Checker, load: dict, problems_bc: list[str], E: Fraction,
         if "right_value" in load and "dirichlet" not in problems_bc:
             check.fail("load", "right_value", load["right_value"], "applies to a Dirichlet right end only")
         texts = {bc: _integrate(check, force, bc, load, E, length) for bc in problems_bc}
-    out = []
+    from .loads import manufactured_solution
     for bc, text in texts.items():
         try:
             manufactured_solution(text, E)
         except InputError as exc:
             check.fail("load", "solution" if has_solution else "body_force", text, exc.rule)
-        out.append(Problem(bc, text))
-    return out
+    return list(texts.items())
 
 
 def _integrate(check: _Checker, force: str, bc: str, load: dict, E: Fraction, length: Fraction) -> str:
@@ -246,18 +263,20 @@ def _integrate(check: _Checker, force: str, bc: str, load: dict, E: Fraction, le
     return sp.sstr(sp.expand(u0 + slope * x - twice / Ei))
 
 
-def _variant_rule(check: _Checker, value) -> tuple[tuple[str, str], ...]:
-    allowed = ("text", "published")
+def _variant_rule(check: _Checker, key: str, value):
+    """A variant or rule name (``paper``), or a table {m: variant, default: variant}."""
+    allowed = words.VARIANTS + tuple(words.VARIANT_RULES)
     if isinstance(value, str):
-        return (("default", check.choice("methods", "mscm_variant", value, allowed)),)
+        return check.choice("methods", key, value, allowed)
     if not isinstance(value, dict):
-        check.fail("methods", "mscm_variant", value, "must be \"text\", \"published\" or a table such as "
-                                                     "{ \"2\" = \"text\", default = \"published\" }")
+        check.fail("methods", key, value, "must be \"text\", \"published\", \"paper\" or a table such as "
+                                          "{ \"2\" = \"text\", default = \"published\" }")
     rule = []
-    for key, item in value.items():
-        if key != "default" and not key.isdigit():
-            check.fail("methods", f"mscm_variant.{key}", item, "keys must be values of m such as \"4\" or default")
-        rule.append((key, check.choice("methods", f"mscm_variant.{key}", item, allowed)))
+    for m, item in value.items():
+        if m != "default" and not (m.isascii() and m.isdigit() and str(int(m)) == m and 1 <= int(m) <= model.MAX_M):
+            check.fail("methods", f"{key}.{m}", item, "keys must be values of m written plainly, such as \"4\", "
+                                                      "or default")
+        rule.append((m, check.choice("methods", f"{key}.{m}", item, allowed)))
     return tuple(rule)
 
 
@@ -276,27 +295,34 @@ def _kappa_values(check: _Checker, kappa: dict) -> tuple[Fraction, ...]:
 
 
 def _check_geometry(check: _Checker, scene: Scene) -> None:
-    """Rules of section 5.1 for every (method, δ, m) used; grid_sizes errors are rewrapped."""
-    keys = {"--a": ("nonlocal", "a"), "--b": ("nonlocal", "b"), "--length": ("bar", "length"),
-            "--delta": ("nonlocal", "delta"), "--m": ("nonlocal", "m"), "--E": ("bar", "E")}
+    """Rules of section 5.1 for every (method, δ, m, problem) used (:func:`pdcouple.model.geometry`)."""
     methods = set(scene.methods) | set(scene.kappa_methods if "kappa_study" in scene.outputs or "fig14" in
                                        scene.outputs else ())
     for delta in scene.deltas:
-        if scene.a < delta:
-            check.fail("nonlocal", "a", fraction_str(scene.a), f"must be ≥ δ = {fraction_str(delta)} for "
-                       f"{'/'.join(sorted(methods & {'MDCM', 'MSCM', 'VHCM'})) or 'the coupling methods'}")
-        if scene.b > scene.length - delta:
-            check.fail("nonlocal", "b", fraction_str(scene.b), f"must be ≤ ℓ − δ = {fraction_str(scene.length - delta)}"
-                       " so that the overlap [b, b + δ] lies in the bar")
         for m in sorted(set(scene.ms) | set(scene.conditioning_ms)):
             for method in sorted(methods | {"FDM"}):
                 for problem in scene.problems:
                     try:
-                        grid_sizes(scene.case(method, problem, delta, m))
+                        model.geometry(problem, scene.discretization(method, delta, m), scene.options)
                     except InputError as exc:
-                        section, key = keys.get(exc.argument, ("nonlocal", "delta"))
+                        name = field_of(exc.argument)
+                        section, key = FIELDS[name][1:] if name else ("nonlocal", "delta")
                         check.fail(section, key, _show(scene.raw.get(section, {}).get(key)),
                                    f"(with δ = {fraction_str(delta)}, m = {m}, {method}, {problem.right}): {exc.rule}")
+
+
+def _options(check: _Checker, methods: dict) -> model.SolverOptions:
+    values = {}
+    for key, default in (("arithmetic", "float64"), ("delta_method", "stable")):
+        text = methods.get(key, default)
+        if not isinstance(text, str):
+            check.fail("methods", key, text, "must be a string")
+        values[key] = text
+    try:
+        return model.make_options(**values)
+    except InputError as exc:
+        key = "arithmetic" if exc.argument == "arithmetic" else "delta_method"
+        check.fail("methods", key, values[key], exc.rule)
 
 
 def load_scene(path: str | Path) -> Scene:
@@ -325,38 +351,41 @@ def load_scene(path: str | Path) -> Scene:
     rights = check.listed("boundary", "right", data["boundary"]["right"],
                           lambda s, k, v: check.choice(s, k, v, tuple(BC_NAMES)))
     bcs = list(dict.fromkeys(BC_NAMES[r] for r in rights))
-    problems = _solutions(check, load, bcs, E, length) if load else check.fail("load", "solution", None,
-                                                                              "or body_force is required in [load]")
-    use = check.listed("methods", "use", methods.get("use", list(COUPLING_METHODS)),
-                       lambda s, k, v: check.choice(s, k, v, COUPLING_METHODS))
-    variants = _variant_rule(check, methods.get("mscm_variant", "text"))
-    arith_text = methods.get("arithmetic", "float64")
-    if not isinstance(arith_text, str):
-        check.fail("methods", "arithmetic", arith_text, "must be a string: float64, exact or mpmath:DIGITS")
-    try:
-        arithmetic, dps = parse_arithmetic(arith_text)
-    except InputError as exc:
-        check.fail("methods", "arithmetic", arith_text, exc.rule)
-    if arithmetic == "exact":
+    pairs = _solutions(check, load, bcs, E, length) if load else check.fail("load", "solution", None,
+                                                                           "or body_force is required in [load]")
+    problems = tuple(model.Problem(length=length, bc=bc, E=E, solution=text, patches=(model.Patch(a=a, b=b),))
+                     for bc, text in pairs)
+    use = check.listed("methods", "use", methods.get("use", list(words.COUPLINGS)),
+                       lambda s, k, v: check.choice(s, k, v, words.METHODS), strict=True)
+    if "variant" in methods and "mscm_variant" in methods:
+        check.fail("methods", "mscm_variant", methods["mscm_variant"], "is the older name of variant: give one of them")
+    variant_key = "mscm_variant" if "mscm_variant" in methods else "variant"
+    variants = _variant_rule(check, variant_key, methods.get(variant_key, "text"))
+    options = _options(check, methods)
+    if options.arithmetic == "exact":
+        from .loads import manufactured_solution
         for problem in problems:
             man = manufactured_solution(problem.solution, E)
             try:
                 man.exact(man.u, "solution")
             except InputError as exc:
-                check.fail("methods", "arithmetic", arith_text, f"cannot be used with u = {problem.solution}: {exc.rule}")
+                check.fail("methods", "arithmetic", options.arithmetic,
+                           f"cannot be used with u = {problem.solution}: {exc.rule}")
     wants = check.listed("output", "want", data["output"]["want"],
-                         lambda s, k, v: check.choice(s, k, v, OUTPUTS))
+                         lambda s, k, v: check.choice(s, k, v, OUTPUTS), strict=True)
     study, kappa, cond = data.get("study", {}), data.get("kappa", {}), data.get("conditioning", {})
     fixed_m = check.integer("study", "fixed_m", study.get("fixed_m", ms[0]))
     fixed_delta = check.rational("study", "fixed_delta", study.get("fixed_delta", fraction_str(deltas[0])))
-    kappa_methods = check.listed("kappa", "use", kappa.get("use", [u for u in use if u != "VHCM"] or use),
-                                 lambda s, k, v: check.choice(s, k, v, COUPLING_METHODS))
-    scene = Scene(path, title, length, E, a, b, tuple(problems), tuple(dict.fromkeys(deltas)),
-                  tuple(dict.fromkeys(ms)), tuple(dict.fromkeys(use)), variants, arithmetic, dps,
-                  tuple(dict.fromkeys(wants)), fixed_m, fixed_delta, _kappa_values(check, kappa),
-                  tuple(dict.fromkeys(kappa_methods)),
-                  check.integer("conditioning", "dense_max", cond.get("dense_max", 3000)),
-                  tuple(check.listed("conditioning", "m", cond.get("m", ms), check.integer)), data)
+    couplings = [u for u in use if u != "FDM"]
+    kappa_methods = check.listed("kappa", "use", kappa.get("use", [u for u in couplings if u != "VHCM"] or couplings),
+                                 lambda s, k, v: check.choice(s, k, v, words.COUPLINGS), strict="use" in kappa)
+    scene = Scene(path=path, title=title, problems=problems, deltas=tuple(dict.fromkeys(deltas)),
+                  ms=tuple(dict.fromkeys(ms)), methods=tuple(dict.fromkeys(use)), variants=variants,
+                  options=options, outputs=tuple(dict.fromkeys(wants)), fixed_m=fixed_m, fixed_delta=fixed_delta,
+                  kappa_c=_kappa_values(check, kappa), kappa_methods=tuple(dict.fromkeys(kappa_methods)),
+                  dense_max=check.integer("conditioning", "dense_max", cond.get("dense_max", 3000)),
+                  conditioning_ms=tuple(check.listed("conditioning", "m", cond.get("m", ms), check.integer)),
+                  raw=data)
     if fixed_m not in scene.ms:
         check.fail("study", "fixed_m", fixed_m, f"must be one of [nonlocal] m = {_show(list(scene.ms))}")
     if fixed_delta not in scene.deltas:

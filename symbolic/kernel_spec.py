@@ -3,19 +3,23 @@
 Input: a :class:`~symbolic.layouts.Layout`. Output: the exact coefficient table, the band widths,
 and one diagonal slice per (row block, term, stencil offset), with every row and column position
 a linear form in the sizes (n1, nd, n2); a block whose diagonal offset is not constant is a bug
-of the layout and raises. :func:`signature` hashes the canonical inputs.
+of the layout and raises. Each slice keeps the term it comes from (``note``), so the rendered line
+states its exact value and origin. The spec also carries the layout's size rules
+(:func:`symbolic.layouts.size_rules`) and the signature (:func:`symbolic.provenance.expected_signature`:
+the generator's sources, its version and the canonical inputs).
 """
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 
 import sympy as sp
 
-from .layouts import Layout
+from .layouts import Layout, Term, size_rules
+from .provenance import GENERATOR, VERSION, expected_signature, generator_digest
 
-GENERATOR = "pdcouple.symbolic.codegen"
-VERSION = "2"
+__all__ = ["GENERATOR", "VERSION", "SCALE_NAMES", "Slice", "ClipOp", "FamilyOp", "RhsOp", "BlockSpec", "KernelSpec",
+           "describe", "signature"]
+
 SCALE_NAMES = ("1", "E/h", "E/h**2", "K/h", "K/h**2")
 
 
@@ -31,11 +35,30 @@ def _neg(form):
     return tuple(-c for c in form)
 
 
+def term_label(term: Term) -> str:
+    """A term as the row formula writes it, e.g. ``-E·d1_backward[u_L]``, ``K·pd_trapezoid(q=2)[u_P]``."""
+    sign = "-" if term.factor < 0 else ""
+    coef = {"1": "", "E": "E·", "K": "K·"}[term.coefficient]
+    if term.family:
+        return f"{sign}{coef}pd_trapezoid(q)[u_{term.copy}]"
+    if term.stencil.derivative == 0:
+        return f"{sign}{coef}u_{term.copy}"
+    return f"{sign}{coef}{term.stencil.name}[u_{term.copy}]"
+
+
+def _note(term: Term, offset: int, weight) -> str:
+    at = f"k{offset:+d}" if offset else "k"
+    if term.stencil is not None and term.stencil.derivative == 0:
+        return f"{term_label(term)} at {at}"
+    return f"{term_label(term)}: weight {weight} at {at}"
+
+
 @dataclass(frozen=True)
 class Slice:
     """ab[diag, col : col + count] = V[coef]: one stencil weight along one row block.
 
     With ``clip`` (the index of a :class:`ClipOp`), the rows that op handles are left out.
+    ``note`` names the term, its stencil weight and the node (relative to the row's node k).
     """
 
     diag: int
@@ -43,6 +66,7 @@ class Slice:
     count: tuple[int, int, int, int]
     coef: int
     clip: int | None = None
+    note: str = ""
 
 
 @dataclass(frozen=True)
@@ -61,6 +85,7 @@ class ClipOp:
     count: tuple[int, int, int, int]
     reach: tuple[int, int, int, int]
     shifts: tuple[tuple[int, tuple[tuple[int, int], ...]], ...]
+    label: str = ""
 
 
 @dataclass(frozen=True)
@@ -72,6 +97,7 @@ class FamilyOp:
     count: tuple[int, int, int, int]
     col: tuple[int, int, int, int]
     table: tuple[tuple[int, ...], ...]
+    label: str = ""
 
 
 @dataclass(frozen=True)
@@ -104,15 +130,24 @@ class KernelSpec:
     rhs: tuple[RhsOp, ...]
     total: tuple[int, int, int, int]
     signature: str
+    size_rules: tuple[tuple[tuple[int, int, int], int, str], ...] = ()
+    digest: str = ""
 
 
-def signature(layout: Layout) -> str:
-    text = f"{GENERATOR} {VERSION}\n{layout.canonical()}"
-    return hashlib.sha256(text.encode()).hexdigest()
+def signature(layout: Layout, digest: str | None = None) -> str:
+    """The module's signature: generator sources, version and the canonical inputs of ``layout``."""
+    return expected_signature(layout.method, layout.bc, layout.m, layout.variant, digest)
+
+
+def _size_rules(layout: Layout) -> tuple[tuple[tuple[int, int, int], int, str], ...]:
+    """(coeffs, bound, reason): c · (n1, nd, n2) ≥ bound, worded as ``check_sizes`` words it."""
+    return tuple((r.coeffs, r.bound, f"{layout.method} with m = {layout.m} needs {r.describe(layout.m)} ({r.reason})")
+                 for r in size_rules(layout))
 
 
 def describe(layout: Layout) -> KernelSpec:
     """Stage 2: positions as linear forms; every diagonal offset must be a constant."""
+    digest = generator_digest()
     starts, dof = {}, (0, 0, 0, 0)
     copy_rows = []
     for c in layout.copies:
@@ -141,10 +176,10 @@ def describe(layout: Layout) -> KernelSpec:
                 raise AssertionError(f"{layout.key}: block {block.title} is not on fixed diagonals")
             if term.family:
                 m = len(term.family)
-                ids = tuple(tuple(coef_id(term.factor * s.weights[s.offsets.index(o)], scale)
-                                  if abs(o) <= s.horizon else -1 for o in range(-m, m + 1))
-                            for s in term.family)
-                family = FamilyOp(row, first, count, col0, ((-1,) * (2 * m + 1),) + ids)
+                weights = [dict(zip(s.offsets, s.weights)) for s in term.family]
+                ids = tuple(tuple(coef_id(term.factor * w[o], scale) if o in w else -1 for o in range(-m, m + 1))
+                            for w in weights)
+                family = FamilyOp(row, first, count, col0, ((-1,) * (2 * m + 1),) + ids, term_label(term))
                 diags.extend(diag_base[3] - o for o in range(-m, m + 1))
                 continue
             clip = None
@@ -162,11 +197,12 @@ def describe(layout: Layout) -> KernelSpec:
                 clip = nclip
                 reach = (_add(copies[term.copy].first.vector(), (0, 0, 0, -lo), _neg(first)) if side == "first"
                          else _add(last, (0, 0, 0, hi), _neg(copies[term.copy].last.vector())))
-                clips.append(ClipOp(nclip, side, diag_base[3], col0, count, reach, tuple(shifts)))
+                clips.append(ClipOp(nclip, side, diag_base[3], col0, count, reach, tuple(shifts), term_label(term)))
                 nclip += 1
             for o, w in zip(term.stencil.offsets, term.stencil.weights):
                 d = diag_base[3] - o
-                slices.append(Slice(d, _add(col0, (0, 0, 0, o)), count, coef_id(term.factor * w, scale), clip))
+                slices.append(Slice(d, _add(col0, (0, 0, 0, o)), count, coef_id(term.factor * w, scale), clip,
+                                    _note(term, o, w)))
                 diags.append(d)
         blocks.append(BlockSpec(block.title, block.equation, block.formula,
                                 f"{block.first} .. {block.last}", tuple(slices), family, tuple(clips)))
@@ -178,4 +214,4 @@ def describe(layout: Layout) -> KernelSpec:
     lower, upper = max(max(diags), 0), max(-min(diags), 0)
     coefficients = tuple(sorted(table, key=table.get))
     return KernelSpec(layout, coefficients, lower, upper, tuple(copy_rows), tuple(blocks), tuple(rhs), dof,
-                      signature(layout))
+                      signature(layout, digest), _size_rules(layout), digest)

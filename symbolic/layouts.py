@@ -14,15 +14,14 @@ horizon min(k, m) h).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 
 from .errors import InputError
 from .names import kernel_name
+from .vocabulary import BCS, METHODS, VARIANTS
 from .stencils import Stencil, central_second, finite_difference, one_sided_first, pd_trapezoid
 
-METHODS = ("FDM", "MDCM", "MSCM", "VHCM")
-BCS = ("mixed", "dirichlet")
-VARIANTS = ("text", "published")
 
 ANCHORS = {"0": (0, 0, 0), "a": (1, 0, 0), "b": (1, 1, 0), "l": (1, 1, 1)}
 ANCHOR_CODE = {"0": "0", "a": "n1", "b": "n1 + nd", "l": "n"}
@@ -195,16 +194,29 @@ def _stress(node_first: Node, node_last: Node, side: str, pd_coefficient: str, e
                      Term(fd_copy, -1, "E", one_sided_first(fd_dir), clip=True)), "0")
 
 
+def _table3_right(m: int) -> tuple[RowBlock, ...]:
+    """The right side of the ``table3`` MSCM variant: the stress is matched at b and at b + 2h … b + δ,
+    the displacement at b + h (not at b: the field at b is the PD copy's)."""
+    rows = (_stress(Node("b"), Node("b"), "b", "K", "45", "at x = b"),
+            RowBlock("displacement matching at x = b + h", "46", Node("b", 1), Node("b", 1),
+                     (_value("P"), _value("R", -1)), "0"))
+    if m >= 2:
+        rows += (_stress(Node("b", 2), Node("b", m), "b", "K", "45", "on b + 2h .. b + δ"),)
+    return rows
+
+
+@lru_cache(maxsize=1024)
 def build_layout(method: str, bc: str, m: int, variant: str = "text") -> Layout:
     """The layout and row blocks of ``method`` with m = δ/h, in the paper's row order."""
     if method not in METHODS:
-        raise InputError("--method", f"unknown method {method!r}; choose from {', '.join(METHODS)}")
+        raise InputError("method", f"unknown method {method!r}; choose from {', '.join(METHODS)}")
     if bc not in BCS:
-        raise InputError("--bc", f"unknown boundary condition {bc!r}; choose from {', '.join(BCS)}")
+        raise InputError("bc", f"unknown boundary condition {bc!r}; choose from {', '.join(BCS)}")
+    variant = variant or "text"
     if variant not in VARIANTS:
-        raise InputError("--variant", f"unknown variant {variant!r}; choose from {', '.join(VARIANTS)}")
-    if not isinstance(m, int) or m < 1:
-        raise InputError("--m", f"m = δ/h must be an integer ≥ 1, got {m!r}")
+        raise InputError("variant", f"unknown variant {variant!r}; choose from {', '.join(VARIANTS)}")
+    if not isinstance(m, int) or isinstance(m, bool) or m < 1:
+        raise InputError("m", f"m = δ/h must be an integer ≥ 1, got {m!r}")
     variant = variant if method == "MSCM" else "text"
     if method == "FDM":
         left, right = _boundary_rows(bc, "G", "G", Node("0", 1))
@@ -235,10 +247,11 @@ def build_layout(method: str, bc: str, m: int, variant: str = "text") -> Layout:
                     "on Γ̄_a" if text else "on a − δ .. a − h"),
             RowBlock("peridynamics on " + ("the open (a, b)" if text else "the closed [a, b]"), "44",
                      Node("a", 1 if text else 0), Node("b", -1 if text else 0), (pd,), "fb"),
+        ) + (_table3_right(m) if variant == "table3" else (
             _stress(Node("b", 0 if text else 1), Node("b", m), "b", "K", "45",
                     "on Γ̄_b" if text else "on b + h .. b + δ"),
             RowBlock("displacement matching at x = b", "46", Node("b"), Node("b"), (_value("P"), _value("R", -1)), "0"),
-        )
+        ))
     else:
         family = tuple(pd_trapezoid(q) for q in range(1, m + 1))
         middle = (
@@ -265,10 +278,10 @@ class SizeRule:
 
     @property
     def argument(self) -> str:
-        """The CLI argument the rule concerns: the whole bar is a matter of the spacing h = δ/m."""
+        """The problem field the rule concerns: the whole bar is a matter of the spacing h = δ/m."""
         if self.coeffs == (1, 1, 1):
-            return "--delta"
-        return {0: "--a", 1: "--b", 2: "--b"}[next(i for i, c in enumerate(self.coeffs) if c)]
+            return "delta"
+        return {0: "a", 1: "b", 2: "b"}[next(i for i, c in enumerate(self.coeffs) if c)]
 
     def describe(self, m: int) -> str:
         if self.coeffs == (1, 1, 1):

@@ -28,6 +28,7 @@ from .numbers import fraction_str, parse_rational
 from .taylor import discrete_source_coefficient, pd_coefficient
 
 _t = sp.Symbol("t", real=True)
+_dv = sp.Symbol("delta_v", nonnegative=True)
 BCS = ("mixed", "dirichlet")
 HORIZONS = ("constant", "variable")
 METHODS = ("MDCM", "MSCM", "VHCM")
@@ -97,14 +98,25 @@ def _rational(value, argument: str) -> sp.Rational:
 def pd_source(u: sp.Expr, profile: HorizonProfile, coefficient=None) -> tuple:
     """Pieces (lo, hi, s) of s/E = Σ_{k≥2} c_k δ_v^(2k-2) u^(2k) on the profile's pieces.
 
-    ``coefficient(k, δ_v)`` replaces c_k δ_v^(2k-2) (used by :func:`discrete_prediction`).
+    ``coefficient(k, δ_v)`` replaces c_k δ_v^(2k-2) (used by :func:`discrete_prediction`); it must
+    be a polynomial in δ_v. The sum is formed in polynomial arithmetic (``sympy.Poly``, powers of
+    the linear δ_v(x) computed once), which is much faster than expanding expression trees for
+    high degrees; u = 0 gives s = 0.
     """
-    degree = sp.degree(u, x)
+    poly = sp.Poly(u, x)
+    degree = max(poly.degree(), 0)
     coefficient = coefficient or (lambda k, dv: pd_coefficient(k) * dv ** (2 * k - 2))
     out = []
     for lo, hi, dv in profile.pieces():
-        s = sum((coefficient(k, dv) * sp.diff(u, x, 2 * k) for k in range(2, degree // 2 + 1)), sp.Integer(0))
-        out.append((lo, hi, sp.expand(s)))
+        powers = [sp.Poly(1, x, domain=poly.domain)]
+        for _ in range(max(degree - 2, 0)):
+            powers.append(powers[-1] * sp.Poly(dv, x))
+        s = sp.Poly(0, x, domain=poly.domain)
+        for k in range(2, degree // 2 + 1):
+            weight = sp.Poly(coefficient(k, _dv), _dv)
+            factor = sum((c * powers[e] for (e,), c in weight.terms()), sp.Poly(0, x, domain=poly.domain))
+            s = s + factor * poly.diff((x, 2 * k))
+        out.append((lo, hi, sp.expand(s.as_expr())))
     return tuple(out)
 
 
@@ -118,18 +130,18 @@ def solve_two_point(source, length, bc: str) -> tuple:
     pieces = ((sp.Integer(0), a, sp.Integer(0)),) + tuple(source) + ((b, length, sp.Integer(0)),)
     ints = []
     for lo, hi, s in pieces:
-        s_int = sp.integrate(s.subs(x, _t), _t)
-        ts_int = sp.integrate(sp.expand(_t * s.subs(x, _t)), _t)
-        m0 = sp.expand(s_int.subs(_t, hi) - s_int.subs(_t, lo))
-        m1 = sp.expand(ts_int.subs(_t, hi) - ts_int.subs(_t, lo))
-        q = x * (s_int.subs(_t, x) - s_int.subs(_t, lo)) - (ts_int.subs(_t, x) - ts_int.subs(_t, lo))
+        poly = sp.Poly(s, x)
+        s_int, ts_int = poly.integrate(), (poly * sp.Poly(x, x)).integrate()
+        m0 = sp.expand(s_int.eval(hi) - s_int.eval(lo))
+        m1 = sp.expand(ts_int.eval(hi) - ts_int.eval(lo))
+        q = sp.Poly(x, x) * (s_int - s_int.eval(lo)) - (ts_int - ts_int.eval(lo))
         ints.append((m0, m1, q))
     total0 = sum(m0 for m0, _, _ in ints)
     total1 = sum(m1 for _, m1, _ in ints)
     slope = total0 if bc == "mixed" else total0 - total1 / length
     out, before = [], sp.Integer(0)
     for (lo, hi, _), (m0, m1, q) in zip(pieces, ints):
-        out.append((lo, hi, sp.expand(slope * x - before - q)))
+        out.append((lo, hi, sp.expand(slope * x - before - q.as_expr())))
         before = before + x * m0 - m1
     return tuple(out)
 
@@ -172,7 +184,7 @@ def _candidates(pieces):
             continue
         out.append((poly.eval(lo), sp.FiniteSet(lo), ("end", i, "lo")))
         out.append((poly.eval(hi), sp.FiniteSet(hi), ("end", i, "hi")))
-        for r in sorted(set(dpoly.real_roots()), key=lambda r: sp.N(r, 30)):
+        for r in dict.fromkeys(dpoly.real_roots()):
             if lo < r < hi:
                 out.append((_value_at(poly, r), sp.FiniteSet(r), ("root", i, r)))
     return out

@@ -1,14 +1,11 @@
-"""Helpers for the scene tests: write a scene file, run `pdcouple run` as the CLI would."""
+"""Helpers for the scene tests: write a scene file, run `pdcouple run` through the CLI."""
 from __future__ import annotations
 
-import argparse
 import contextlib
 import io
 import json
 
 from pdcouple import cli
-from pdcouple.scene_cli import add_run_arguments, run_scene_command
-from pdcouple.symbolic.errors import InputError
 
 REFERENCE_SCENE = '''
 [bar]
@@ -53,26 +50,11 @@ def write_scene(tmp_path, text: str, name: str = "scene.toml"):
     return path
 
 
-def _has_run_command() -> bool:
-    parser = cli._parser()
-    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-    return "run" in sub.choices
-
-
 def run_cli(argv: list[str]) -> tuple[int, str, str]:
-    """(exit status, stdout, stderr) of `pdcouple run ARGV` (emulated until cli.py wires it)."""
+    """(exit status, stdout, stderr) of `pdcouple run ARGV`."""
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        if _has_run_command():
-            status = cli.main(["run", *argv])
-        else:
-            parser = argparse.ArgumentParser(prog="pdcouple run")
-            add_run_arguments(parser)
-            try:
-                status = run_scene_command(parser.parse_args(argv))
-            except InputError as exc:
-                print(f"pdcouple: error: {exc}", file=err)
-                status = 2
+        status = cli.main(["run", *argv])
     return status, out.getvalue(), err.getvalue()
 
 

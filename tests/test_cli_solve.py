@@ -53,8 +53,34 @@ def test_cubic_exact_error_is_zero(capsys):
 
 
 def test_table_output(capsys):
-    code, out, _ = _run(BASE + ["--method", "MSCM", "--delta", "1/8", "--m", "4", "--variant", "published"], capsys)
-    assert code == 0 and "| method" in out and "0.02522801" in out
+    code, out, _ = _run(BASE + ["--method", "MSCM,MDCM", "--delta", "1/8", "--m", "4", "--variant", "published"],
+                        capsys)
+    assert code == 0 and out.startswith("| method | bc | variant | delta | m |")
+    rows = [line.split("|")[1:-1] for line in out.splitlines()[2:]]
+    header = [c.strip() for c in out.splitlines()[0].split("|")[1:-1]]
+    mscm, mdcm = ({k: c.strip() for k, c in zip(header, row)} for row in rows)
+    assert mscm["delta_max"] == "0.0252280" and mscm["variant"] == "published"   # Table 1, δ = 1/8, m = 4
+    assert mdcm["delta_max"] == "0.0234427" and mdcm["variant"] == ""             # no variant outside MSCM
+
+
+@pytest.mark.parametrize("variant, expected", [("paper", {2: "text", 4: "published"}),
+                                               ("paper-table3", {2: "text", 4: "table3"}),
+                                               ("table3", {2: "table3", 4: "table3"})])
+def test_variant_rules_in_records(variant, expected, capsys):
+    code, out, _ = _run(BASE + ["--method", "MSCM,VHCM", "--delta", "1/8", "--m", "2,4", "--variant", variant,
+                                "--json"], capsys)
+    assert code == 0
+    records = [json.loads(line) for line in out.splitlines()]
+    assert {r["m"]: r["variant"] for r in records if r["method"] == "MSCM"} == expected
+    assert {r["variant"] for r in records if r["method"] == "VHCM"} == {None}
+
+
+def test_neumann_alias(capsys):
+    code, out, _ = _run(["solve", "--bc", "neumann", "--method", "MDCM", "--delta", "1/8", "--m", "2", "--json"],
+                        capsys)
+    assert code == 0
+    record = json.loads(out)
+    assert record["bc"] == "mixed" and record["right"] == "neumann" and round(record["delta_max"], 7) == 0.0189985
 
 
 @pytest.mark.parametrize("args,argument", [

@@ -8,18 +8,20 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from pdcouple.numeric import assemble
+from pdcouple.numeric.assemble import assemble
 from pdcouple.numeric.conditioning import cond2, cond2_dense, cond2_estimate, condition_numbers, equilibrate, loglog_slope
-from paper_cases import paper_case
-from pdcouple.cases import grid_sizes, kernel
+from paper_cases import grid_sizes, paper_case
+from pdcouple.kernels import kernel
 
-VARIANTS = (("FDM", "text"), ("MDCM", "text"), ("MSCM", "text"), ("MSCM", "published"), ("VHCM", "text"))
+VARIANTS = (("FDM", "text"), ("MDCM", "text"), ("MSCM", "text"), ("MSCM", "published"), ("MSCM", "table3"),
+            ("VHCM", "text"))
 
 
 def matrix(method, variant, bc, delta, m):
     case = paper_case(method, bc, delta, m, variant)
     sizes = grid_sizes(case)
-    return assemble(kernel(method, bc, m, variant), *sizes, case.h, case.E, np.zeros(sum(sizes) + 1)).sparse()
+    return assemble(kernel(method, bc, m, variant), *sizes, case.disc.h, case.problem.E,
+                    np.zeros(sum(sizes) + 1)).sparse()
 
 
 @pytest.mark.parametrize("method,variant", VARIANTS)

@@ -1,6 +1,7 @@
 """Degree of precision three, proven in exact rational arithmetic.
 
-For every method and variant, m from 1 to 8, both boundary conditions, the exact solve reproduces a
+For every method and every MSCM variant of ``pdcouple.symbolic.vocabulary.VARIANTS`` (``text``,
+``published`` and ``table3``), m from 1 to 8, both boundary conditions, the exact solve reproduces a
 cubic manufactured solution at every node exactly: u_CM − u == 0 as rationals, no tolerance. The
 paper's cubic cases (eq. 63 and, with its irrational factor 2/(3√3) removed so that the data are
 rational, eq. 64) and hypothesis-drawn random rational configurations.
@@ -13,18 +14,26 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pdcouple.cases import Case, run_case
+from paper_cases import paper_case, solve
+from pdcouple.model import Case
 from pdcouple.symbolic.errors import InputError
 from pdcouple.symbolic.manufactured import manufactured
+from pdcouple.symbolic.vocabulary import VARIANTS
 
-LAYOUTS = [("MDCM", "text"), ("MSCM", "text"), ("MSCM", "published"), ("VHCM", "text")]
+LAYOUTS = [("MDCM", "text")] + [("MSCM", variant) for variant in VARIANTS] + [("VHCM", "text")]
 CUBICS = {"mixed": "x**3", "dirichlet": "x*(3-2*x)*(3-x)"}
 
 
+def test_every_variant_is_covered():
+    assert {v for method, v in LAYOUTS if method == "MSCM"} == set(VARIANTS) and "table3" in VARIANTS
+
+
 def _assert_reproduced(case: Case):
-    result = run_case(case)
-    u = manufactured(case.solution, case.E).exact(manufactured(case.solution, case.E).u)
-    assert all(v == u(k * case.h) for k, v in enumerate(result.u_cm))
+    result = solve(case)
+    assert result.disc.variant == case.disc.variant
+    man = manufactured(case.problem.solution, case.problem.E)
+    u = man.exact(man.u)
+    assert all(v == u(k * case.disc.h) for k, v in enumerate(result.u_cm))
     assert all(d == 0 for d in result.delta)
     assert result.delta_max == 0 and result.max_error == 0
 
@@ -33,8 +42,7 @@ def _assert_reproduced(case: Case):
 @pytest.mark.parametrize("bc", ["mixed", "dirichlet"])
 @pytest.mark.parametrize("m", range(1, 9))
 def test_paper_cubics_exact(method, variant, bc, m):
-    _assert_reproduced(Case(method, bc, Fraction(3), Fraction(1), Fraction(2), Fraction(1, 4), m, CUBICS[bc],
-                            variant=variant, arithmetic="exact"))
+    _assert_reproduced(paper_case(method, bc, Fraction(1, 4), m, variant, solution=CUBICS[bc], arithmetic="exact"))
 
 
 @pytest.mark.parametrize("method,variant", LAYOUTS)
@@ -43,22 +51,22 @@ def test_paper_cubics_exact(method, variant, bc, m):
 def test_overlaps_touching_the_ends_exact(method, variant, bc, m):
     """a = δ and b = ℓ − δ: the one-sided FD stress windows shift into the bar, still exact."""
     delta = Fraction(1, 4)
-    _assert_reproduced(Case(method, bc, Fraction(3), delta, 3 - delta, delta, m, CUBICS[bc],
-                            variant=variant, arithmetic="exact"))
+    _assert_reproduced(paper_case(method, bc, delta, m, variant, a=delta, b=3 - delta, solution=CUBICS[bc],
+                                  arithmetic="exact"))
 
 
 def test_fdm_reference_is_exact_for_cubics():
-    case = Case("FDM", "mixed", Fraction(3), Fraction(1), Fraction(2), Fraction(1, 4), 3, "x**3 - x/7 + 2",
-                arithmetic="exact")
-    result = run_case(case)
+    case = paper_case("FDM", "mixed", Fraction(1, 4), 3, solution="x**3 - x/7 + 2", arithmetic="exact")
+    result = solve(case)
     assert result.max_error == 0
 
 
-def test_quartic_is_not_reproduced():
+@pytest.mark.parametrize("method,variant", LAYOUTS)
+def test_quartic_is_not_reproduced(method, variant):
     """The check can fail: a quartic gives a nonzero exact Δ."""
-    case = Case("MSCM", "mixed", Fraction(3), Fraction(1), Fraction(2), Fraction(1, 4), 2, "x**4",
-                arithmetic="exact")
-    assert run_case(case).delta_max > 0
+    case = paper_case(method, "mixed", Fraction(1, 4), 4, variant, solution="x**4", arithmetic="exact")
+    result = solve(case)
+    assert result.delta_max > 0 and result.max_error > 0
 
 
 @st.composite
@@ -74,8 +82,8 @@ def configurations(draw):
     coeffs = [Fraction(draw(st.integers(-9, 9)), draw(st.integers(1, 9))) for _ in range(4)]
     solution = " + ".join(f"({c.numerator}/{c.denominator})*x**{p}" for p, c in enumerate(coeffs))
     E = Fraction(draw(st.integers(1, 50)), draw(st.integers(1, 7)))
-    return Case(method, bc, (n1 + nd + n2) * h, n1 * h, (n1 + nd) * h, m * h, m, solution, E,
-                variant=variant, arithmetic="exact")
+    return paper_case(method, bc, m * h, m, variant, length=(n1 + nd + n2) * h, a=n1 * h, b=(n1 + nd) * h,
+                      solution=solution, E=E, arithmetic="exact")
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -7,35 +7,34 @@ condition number computed densely (these are small systems).
 """
 from __future__ import annotations
 
-from dataclasses import replace
 from fractions import Fraction
 
 import numpy as np
 import pytest
 
-from pdcouple.cases import kernel, run_case
-from pdcouple.numeric import assemble
-
-from paper_cases import paper_case
+from paper_cases import changed, grid_sizes, paper_case, solve
+from pdcouple.kernels import kernel
+from pdcouple.numeric.assemble import assemble
 
 EPS = np.finfo(float).eps
 
 
 def _cond(case, method):
-    sizes = (int(case.a / case.h), int((case.b - case.a) / case.h), int((case.length - case.b) / case.h))
-    n = sum(sizes)
-    system = assemble(kernel(method, case.bc, case.m, case.variant), *sizes, case.h, case.E, np.zeros(n + 1))
+    case = changed(case, method=method)
+    shape = grid_sizes(case)
+    p, d = case.problem, case.disc
+    system = assemble(kernel(method, p.bc, d.m, d.kernel_variant), *shape, d.h, p.E, np.zeros(sum(shape) + 1))
     return np.linalg.cond(system.dense())
 
 
 @pytest.mark.parametrize("method,variant", [("MDCM", "text"), ("MSCM", "text"), ("MSCM", "published"),
-                                            ("VHCM", "text")])
+                                            ("MSCM", "table3"), ("VHCM", "text")])
 @pytest.mark.parametrize("bc", ["mixed", "dirichlet"])
 @pytest.mark.parametrize("inv_delta,m", [(8, 2), (8, 8), (16, 4)])
 def test_float_matches_exact(method, variant, bc, inv_delta, m):
     case = paper_case(method, bc, Fraction(1, inv_delta), m, variant)
-    floating = run_case(case)
-    exact = run_case(replace(case, arithmetic="exact"))
+    floating = solve(case)
+    exact = solve(changed(case, arithmetic="exact"))
     bound = 10 * EPS * (_cond(case, method) + _cond(case, "FDM")) * np.max(np.abs(floating.u_fdm))
     assert abs(floating.delta_max - float(exact.delta_max)) <= bound
     assert np.max(np.abs(floating.delta - np.array(exact.delta, dtype=float))) <= bound

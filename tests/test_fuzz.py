@@ -5,16 +5,15 @@ on stderr and exit 2 — never a traceback. Grids stay small: the size guard is 
 ``PDCOUPLE_MAX_UNKNOWNS`` so that a fuzzed δ cannot start a long solve, and m is drawn from values
 whose kernels are shipped (m ≤ 8) or that the option table refuses (m > 4096): generating a kernel
 for 8 < m ≤ 4096 is slow, not unsafe, and is covered by test_hard_cases.
-Power towers of literals such as ``(((10**64)**64)**64)**64`` are refused by the parser before
-sympy evaluates them (:func:`test_power_tower_is_refused_quickly`, run in a subprocess with a
-timeout).
+Power towers of literals such as ``(((10**64)**64)**64)**64`` are refused by the parser's size
+rule before sympy evaluates them (:func:`test_power_towers_are_refused_by_the_size_rule`). The
+limit variables themselves are fuzzed too (:func:`test_limit_variables_never_traceback`): any
+value is used or refused in one line. No test here measures time.
 """
 from __future__ import annotations
 
 import contextlib
 import io
-import subprocess
-import sys
 import traceback
 
 import pytest
@@ -62,6 +61,8 @@ def check_outcome(argv, code, stdout, stderr):
 def _small_limits(monkeypatch):
     monkeypatch.setenv("PDCOUPLE_MAX_UNKNOWNS", "4000")
     monkeypatch.setenv("PDCOUPLE_MAX_EXACT_UNKNOWNS", "400")
+    monkeypatch.setenv("PDCOUPLE_MAX_SECONDS", "5")
+    monkeypatch.setenv("PDCOUPLE_MAX_MEMORY", "256M")
 
 
 def _option(name, values):
@@ -189,17 +190,35 @@ def test_hostile_expressions_never_reach_python(text, monkeypatch):
             parse_expression(text)
 
 
-def test_power_tower_is_refused_quickly():
-    code = ("from pdcouple.symbolic.expressions import parse_expression\n"
-            "from pdcouple.symbolic.errors import InputError\n"
-            "for text in ('(((10**64)**64)**64)**64', '((10**64)**64)**64', '1e99999*x'):\n"
-            "    try:\n        parse_expression(text)\n    except InputError:\n        pass\n"
-            "    else:\n        raise SystemExit(text + ' accepted')\n")
-    try:
-        done = subprocess.run([sys.executable, "-c", code], timeout=2, capture_output=True)
-    except subprocess.TimeoutExpired:
-        pytest.fail("parse_expression did not return within 2 s")
-    assert done.returncode == 0, done.stderr.decode()[-300:]
+@pytest.mark.parametrize("text", ["(((10**64)**64)**64)**64", "((10**64)**64)**64", "1e99999*x", "2**64**64",
+                                  "x**(10**10)", "(2**400)**400*x"])
+def test_power_towers_are_refused_by_the_size_rule(text):
+    """Refused by the rule on digits or exponents, i.e. before the number is built (a tower that
+    sympy evaluated would be accepted, or fail with another error)."""
+    with pytest.raises(InputError) as info:
+        parse_expression(text)
+    assert info.value.argument == "--solution"
+    assert "too large" in info.value.rule or "exponent" in info.value.rule, info.value.rule
+
+
+LIMIT_VALUES = ["", " ", "0", "-1", "1", "7", "1_000", "1e6", "ten", "4000", "12G", "3T", "1.5", "0x10", "١٢",
+                "9" * 18, "9" * 19, "9" * 5000, "1" + "0" * 4999, " 42 ", "4_0_0_0", "∞", "nan", "12 G"]
+ENV_TEXT = st.text(alphabet=st.characters(blacklist_categories=("Cs",), blacklist_characters="\x00"), max_size=8)
+
+
+@settings(max_examples=150, deadline=None, database=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(values=st.fixed_dictionaries({name: st.sampled_from(LIMIT_VALUES) | ENV_TEXT for name in
+                                     ("PDCOUPLE_MAX_UNKNOWNS", "PDCOUPLE_MAX_EXACT_UNKNOWNS",
+                                      "PDCOUPLE_MAX_MEMORY", "PDCOUPLE_MAX_SECONDS")}),
+       arithmetic=st.sampled_from(["float64", "exact", "mpmath:20"]))
+def test_limit_variables_never_traceback(values, arithmetic, monkeypatch):
+    for name, value in values.items():
+        monkeypatch.setenv(name, value)
+    argv = ["solve", "--method", "MSCM", "--delta", "1/4", "--m", "2", "--arithmetic", arithmetic, "--json"]
+    code, out, err = run_cli(argv)
+    check_outcome(argv, code, out, err)
+    if code == 2 and err.startswith("pdcouple: error: PDCOUPLE_"):
+        assert len(err) < 400                                  # a 5 000-digit value is not echoed whole
 
 
 # --- scene files --------------------------------------------------------------------------------

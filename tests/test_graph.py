@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 from collections import Counter
+from fractions import Fraction
+from itertools import product
 
 import pytest
 
@@ -19,10 +21,15 @@ def _run(tmp_path, **changes) -> dict:
     return run_json(write_scene(tmp_path, scene_text(**changes)))
 
 
+def _scene(tmp_path, **changes):
+    return load_scene(write_scene(tmp_path, scene_text(**changes), "planned.toml"))
+
+
 def test_only_v_max_is_symbolic(tmp_path):
     doc = _run(tmp_path, output__want='["v_max"]')
     # one constant-horizon v(x) (shared by MDCM and MSCM) and one variable-horizon one per δ
     assert _kinds(doc) == Counter({"v_max": 4})
+    assert not {"solve", "reference", "system"} & set(_kinds(doc))
     assert {(e["delta"], e["horizon"]) for e in doc["computed"]} == {
         (d, h) for d in ("1/8", "1/16") for h in ("constant", "variable")}
 
@@ -37,14 +44,40 @@ def test_mscm_delta_max_touches_nothing_else(tmp_path):
     assert kinds["reference"] == 4
 
 
-def test_reference_shared_across_methods_and_grids(tmp_path):
-    doc = _run(tmp_path, output__want='["delta_max"]')
-    refs = [e for e in doc["computed"] if e["product"] == "reference"]
-    assert len(refs) == len({e["h"] for e in refs}) == 4
-    assert _kinds(doc)["solve"] == 18
-    labels = [tuple(sorted(e.items() - {("seconds", e["seconds"])})) for e in doc["computed"]]
-    assert len(labels) == len(set(labels))
-    assert all(e["seconds"] >= 0 for e in doc["computed"])
+@pytest.mark.parametrize("right", ['"neumann"', '["neumann", "dirichlet"]'])
+def test_reference_shared_across_methods_and_grids(tmp_path, right):
+    """One FDM reference per (h, bc, solution), whatever δ, m and method; one solve per combination.
+    The expected sets come from the scene's own lists, not from the plan."""
+    changes = dict(output__want='["delta_max"]', boundary__right=right)
+    scene = _scene(tmp_path, **changes)
+    doc = _run(tmp_path, **changes)
+    grids = {(p.bc, p.solution, d / m) for p in scene.problems for d in scene.deltas for m in scene.ms}
+    refs = [(e["bc"], e["solution"], Fraction(e["h"])) for e in doc["computed"] if e["product"] == "reference"]
+    assert sorted(refs) == sorted(grids)
+    assert len(grids) == 4 * len(scene.problems)    # h = δ/m: 1/32 and 1/64 each serve two (δ, m) pairs
+    combos = set(product((p.bc for p in scene.problems), scene.methods, scene.deltas, scene.ms))
+    solves = [(e["bc"], e["method"], Fraction(e["delta"]), e["m"]) for e in doc["computed"] if e["product"] == "solve"]
+    assert sorted(solves) == sorted(combos)
+    records = doc["results"]["delta_max"]
+    assert sorted((r["bc"], r["method"], Fraction(r["delta"]), r["m"]) for r in records) == sorted(combos)
+    assert {r["variant"] for r in records if r["method"] != "MSCM"} == {None}
+    assert {r["variant"] for r in records if r["method"] == "MSCM"} == {"text"}
+
+
+def test_plan_computes_each_product_once(tmp_path):
+    """Outputs sharing products (Δ_max, E_r and a figure on the same solves) plan each product once,
+    and the run computes exactly the plan."""
+    scene = _scene(tmp_path, output__want='["delta_max", "relative_error", "fig11", "m_convergence"]')
+    runner = Runner(scene)
+    plan = runner.plan()
+    assert len(plan) == len(set(plan))
+    requested = {k for keys in runner.requested.values() for k in keys}
+    assert requested <= set(plan)
+    runner.run()
+    assert set(runner.values) == set(plan) and len(runner.computed) == len(plan)
+    assert [entry["product"] for entry in runner.computed] == [k.kind for k in plan]
+    labels = [tuple(sorted((k, str(v)) for k, v in entry.items() if k != "seconds")) for entry in runner.computed]
+    assert len(labels) == len(set(labels)), "two products with the same label: the same work done twice"
 
 
 def test_relative_error_needs_solve_and_v_max(tmp_path):
@@ -85,7 +118,7 @@ def test_plan_is_topological_and_duplicate_free(tmp_path):
     assert len(plan) == len(set(plan))
     position = {k: i for i, k in enumerate(plan)}
     for k in plan:
-        assert all(position[n] < position[k] for n in runner.builders.needs(k))
+        assert all(position[n] < position[k] for n in runner.needs(k))
 
 
 def test_figure_pulls_only_its_columns(tmp_path):

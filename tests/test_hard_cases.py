@@ -7,15 +7,13 @@ demand even where the measured agreement is far better (docs/stability.md).
 """
 from __future__ import annotations
 
-from dataclasses import replace
 from fractions import Fraction
 from functools import lru_cache
 
 import numpy as np
 import pytest
 
-from paper_cases import paper_case
-from pdcouple.cases import Case, grid_sizes, run_case
+from paper_cases import changed, grid_sizes, paper_case, solve
 from pdcouple.symbolic.errors import InputError
 from test_stability import exact_refined
 
@@ -54,15 +52,15 @@ def test_overlaps_touching_the_ends_solve_exactly_or_are_refused_clearly(method,
     delta = Fraction(1, 8)
     case = paper_case(method, bc, delta, m, variant, a=delta, b=3 - delta, solution=CUBIC)
     if _accepts(case):
-        result = run_case(replace(case, arithmetic="exact"))
+        result = solve(changed(case, arithmetic="exact"))
         assert result.max_error == 0 and all(v == 0 for v in result.delta)
         quartic = paper_case(method, bc, delta, m, variant, a=delta, b=3 - delta)
-        exact = run_case(replace(quartic, arithmetic="exact")).delta
-        assert _max_rel(run_case(quartic).delta, exact) <= 1e-8
+        exact = solve(changed(quartic, arithmetic="exact")).delta
+        assert _max_rel(solve(quartic).delta, exact) <= 1e-8
     else:
         assert m == 2
         error = _refusal(case)
-        assert error.argument in ("--a", "--b")
+        assert error.argument in ("a", "b")
         assert "needs" in error.rule and ("δ" in error.rule or "h" in error.rule)
         assert "\n" not in str(error)
 
@@ -72,7 +70,7 @@ def test_overlap_leaving_the_bar_is_refused(side):
     delta = Fraction(1, 8)
     kw = {"a": delta - delta / 2} if side == "a" else {"b": 3 - delta + delta / 2}
     error = _refusal(paper_case("MDCM", "dirichlet", delta, 2, **kw))
-    assert error.argument == f"--{side}" and "overlap" in error.rule
+    assert error.argument == side and "overlap" in error.rule
 
 
 # --- the shortest regions each method allows ------------------------------------------------------
@@ -88,7 +86,7 @@ def _shortest(method, variant, bc, m, which):
             b, length = a + k * h, a + k * h + 4 * m * h
         else:
             length = b + k * h
-        case = Case(method, bc, length, a, b, m * h, m, CUBIC, variant=variant)
+        case = paper_case(method, bc, m * h, m, variant, length=length, a=a, b=b, solution=CUBIC)
         if _accepts(case):
             return k, case
     raise AssertionError("no admissible size found")
@@ -102,14 +100,14 @@ def test_shortest_region_is_nonsingular_and_exact(method, variant, bc, which, m)
     """At the smallest admissible size the rational elimination finds every pivot (the matrix is
     nonsingular, exactly) and the cubic is reproduced exactly; one node less is refused."""
     k, case = _shortest(method, variant, bc, m, which)
-    result = run_case(replace(case, arithmetic="exact"))
+    result = solve(changed(case, arithmetic="exact"))
     assert result.max_error == 0
     if k > 1:
-        h = case.h
-        smaller = {"a": dict(a=case.a - h, b=case.b - h, length=case.length - h),
-                   "nd": dict(b=case.b - h, length=case.length - h),
-                   "l-b": dict(length=case.length - h)}[which]
-        error = _refusal(replace(case, **smaller))
+        h, (a, b), length = case.disc.h, (case.problem.patch.a, case.problem.patch.b), case.problem.length
+        smaller = {"a": dict(a=a - h, b=b - h, length=length - h),
+                   "nd": dict(b=b - h, length=length - h),
+                   "l-b": dict(length=length - h)}[which]
+        error = _refusal(changed(case, **smaller))
         assert error.rule and "\n" not in error.rule
 
 
@@ -120,7 +118,7 @@ def test_shortest_region_is_nonsingular_and_exact(method, variant, bc, which, m)
 def test_m_16_against_exact_residual_reference(method, variant, bc):
     case = paper_case(method, bc, Fraction(1, 4), 16, variant)
     values, dmax = exact_refined(case)
-    result = run_case(case)
+    result = solve(case)
     assert result.refinement["converged"]
     assert abs(float(result.delta_max) - dmax) <= 1e-8 * abs(dmax)
     assert _max_rel(result.delta, values) <= 1e-8
@@ -128,7 +126,7 @@ def test_m_16_against_exact_residual_reference(method, variant, bc):
 
 def test_m_16_cubic_exact():
     case = paper_case("MSCM", "dirichlet", Fraction(1, 4), 16, "published", solution=CUBIC, arithmetic="exact")
-    assert run_case(case).max_error == 0
+    assert solve(case).max_error == 0
 
 
 @pytest.mark.slow
@@ -137,7 +135,7 @@ def test_m_16_cubic_exact():
 def test_m_up_to_64(method, variant, m):
     case = paper_case(method, "mixed", Fraction(1, 4), m, variant)
     values, dmax = exact_refined(case)
-    result = run_case(case)
+    result = solve(case)
     assert result.refinement["converged"]
     assert abs(float(result.delta_max) - dmax) <= 1e-8 * abs(dmax)
 
@@ -150,7 +148,7 @@ def test_delta_with_large_denominators(delta, m, method, variant):
     """h = δ/m is not a binary fraction: the float nodes and data are rounded, Δ must not care."""
     case = paper_case(method, "dirichlet", delta, m, variant)
     values, dmax = exact_refined(case)
-    result = run_case(case)
+    result = solve(case)
     assert abs(float(result.delta_max) - dmax) <= 1e-8 * abs(dmax)
     assert _max_rel(result.delta, values) <= 1e-8
 
@@ -161,15 +159,15 @@ def test_modulus_over_fifteen_decades(E, method, variant):
     """u is prescribed, so f_b = −E u'' and Δ do not depend on E (exactly, eq. 1 and eq. 9 with
     κδ²/2 = E); the float path must reproduce the E = 1 value to 1e-10."""
     base = paper_case(method, "mixed", Fraction(1, 32), 4, variant)
-    scaled = run_case(replace(base, E=E))
+    scaled = solve(changed(base, E=E))
     assert _max_rel(scaled.delta, _exact_delta(method, variant)) <= 1e-10
-    small = replace(base, arithmetic="exact", delta=Fraction(1, 8), m=2)
-    assert list(run_case(replace(small, E=E)).delta) == list(run_case(small).delta)
+    small = changed(base, arithmetic="exact", delta=Fraction(1, 8), m=2)
+    assert list(solve(changed(small, E=E)).delta) == list(solve(small).delta)
 
 
 @lru_cache(maxsize=None)
 def _exact_delta(method, variant):
-    return tuple(run_case(paper_case(method, "mixed", Fraction(1, 32), 4, variant, arithmetic="exact")).delta)
+    return tuple(solve(paper_case(method, "mixed", Fraction(1, 32), 4, variant, arithmetic="exact")).delta)
 
 
 # --- irrational and non-polynomial data through mpmath -------------------------------------------
@@ -180,10 +178,10 @@ SQRT3_CUBIC = "2/(3*sqrt(3))*x*(3-2*x)*(3-x)"  # eq. (64)
 @pytest.mark.parametrize("method,variant", VARIANTS)
 def test_sqrt3_cubic_eq64_through_mpmath(method, variant):
     case = paper_case(method, "dirichlet", Fraction(1, 8), 2, variant, solution=SQRT3_CUBIC)
-    precise = run_case(replace(case, arithmetic="mpmath", dps=40))
+    precise = solve(changed(case, arithmetic="mpmath", dps=40))
     assert float(precise.max_error) < 1e-35
     assert max(abs(float(v)) for v in precise.delta) < 1e-35
-    floats = run_case(case)
+    floats = solve(case)
     assert floats.max_error < 1e-13
     assert np.max(np.abs(floats.delta)) < 1e-14
 
@@ -201,23 +199,23 @@ NON_POLYNOMIAL = [
 @pytest.mark.parametrize("method,variant", VARIANTS)
 def test_non_polynomial_against_mpmath(solution, bc, method, variant):
     case = paper_case(method, bc, Fraction(1, 16), 2, variant, solution=solution)
-    precise = run_case(replace(case, arithmetic="mpmath", dps=30))
-    result = run_case(case)
+    precise = solve(changed(case, arithmetic="mpmath", dps=30))
+    result = solve(case)
     assert _max_rel(result.delta, [float(v) for v in precise.delta]) <= 1e-8
 
 
 def test_boundary_layer_inside_the_nonlocal_region():
     """exp(-50 (x − a)): the layer sits at the left interface, inside Ω_δ, where PD and FD differ most."""
     case = paper_case("MSCM", "mixed", Fraction(1, 32), 2, solution="exp(-50*(x-1))")
-    precise = run_case(replace(case, arithmetic="mpmath", dps=30))
-    result = run_case(case)
+    precise = solve(changed(case, arithmetic="mpmath", dps=30))
+    result = solve(case)
     assert _max_rel(result.delta, [float(v) for v in precise.delta]) <= 1e-8
 
 
 # --- the size guard -------------------------------------------------------------------------------
 
 def test_size_guard_function_and_environment(monkeypatch):
-    from pdcouple.cases import MAX_EXACT_UNKNOWNS, MAX_UNKNOWNS, check_unknowns, max_unknowns
+    from pdcouple.limits import MAX_EXACT_UNKNOWNS, MAX_UNKNOWNS, check_unknowns, max_unknowns
     monkeypatch.delenv("PDCOUPLE_MAX_UNKNOWNS", raising=False)
     monkeypatch.delenv("PDCOUPLE_MAX_EXACT_UNKNOWNS", raising=False)
     assert max_unknowns() == MAX_UNKNOWNS and max_unknowns("exact") == MAX_EXACT_UNKNOWNS
@@ -237,7 +235,7 @@ def test_size_guard_refuses_before_allocating(monkeypatch):
     monkeypatch.delenv("PDCOUPLE_MAX_UNKNOWNS", raising=False)
     huge = paper_case("MDCM", "mixed", Fraction(1, 10 ** 7), 8)
     error = _refusal(huge)
-    assert error.argument == "--delta" and "unknowns" in error.rule and "PDCOUPLE_MAX_UNKNOWNS" in error.rule
+    assert error.argument == "delta" and "unknowns" in error.rule and "PDCOUPLE_MAX_UNKNOWNS" in error.rule
     monkeypatch.setenv("PDCOUPLE_MAX_EXACT_UNKNOWNS", "100")
     error = _refusal(paper_case("MSCM", "mixed", Fraction(1, 16), 2, arithmetic="exact"))
     assert "PDCOUPLE_MAX_EXACT_UNKNOWNS" in error.rule

@@ -16,24 +16,49 @@ def test_float_path_does_not_import_sympy():
         import sys
         import numpy as np
         import pdcouple.numeric
-        from pdcouple.numeric import assemble, solve, shipped_kernel
-        from pdcouple.numeric.delta import delta, signed_max
+        assert "sympy" not in sys.modules, "importing pdcouple.numeric imported sympy"
+        from pdcouple.numeric.assemble import assemble
+        from pdcouple.numeric.delta import delta, signed_max, stable_delta
+        from pdcouple.numeric.kernels import shipped_kernel
+        from pdcouple.numeric.refine import refined_solve
+        from pdcouple.numeric.residual import dd_rhs
+        from pdcouple.numeric.solve import solve
         h = 1 / 16
         n1, nd, n2 = 16, 16, 16
         x = np.arange(n1 + nd + n2 + 1) * h
         fb = lambda t: -12 * t**2
-        u = {}
+        u, refined = {}, {}
         for method in ("FDM", "MSCM", "VHCM", "MDCM"):
             kernel = shipped_kernel(method, "mixed", 2, "text")
             system = assemble(kernel, n1, nd, n2, h, 1.0, fb(x), 4 * 27.0, 0.0, 0.0)
             u[method] = system.to_grid(solve(system))
+            b = dd_rhs(kernel, n1, nd, n2, fb(x), 4 * 27.0, 0.0, 0.0)
+            refined[method] = refined_solve(kernel, n1, nd, n2, h, 1.0, 1.0, system.ab, b)
         d = signed_max(delta(u["MSCM"], u["FDM"]))
         assert 0.02 < d[0] < 0.03, d
+        assert all(r.converged for r in refined.values())
         assert "sympy" not in sys.modules, "numeric imported sympy"
         print("ok")
     """)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
+
+
+def test_package_does_not_shadow_its_modules():
+    """``import pdcouple.numeric.solve as s`` binds the module: the package exports nothing under
+    the name of one of its modules."""
+    import importlib
+    import types
+
+    import pdcouple.numeric
+    import pdcouple.numeric.solve as s
+
+    assert isinstance(s, types.ModuleType) and callable(s.solve)
+    modules = {p.stem for p in (ROOT / "numeric").glob("*.py") if p.stem != "__init__"}
+    assert set(pdcouple.numeric.__all__) == modules
+    for name in modules:
+        imported = importlib.import_module(f"pdcouple.numeric.{name}")
+        assert getattr(pdcouple.numeric, name) is imported, name
 
 
 def _coefficients() -> set[Fraction]:

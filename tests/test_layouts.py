@@ -6,9 +6,9 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from pdcouple.numeric import assemble
+from pdcouple.numeric.assemble import assemble
 from pdcouple.numeric.solve import solve_exact
-from pdcouple.cases import kernel
+from pdcouple.kernels import kernel
 from pdcouple.symbolic.errors import InputError
 from pdcouple.symbolic.layouts import build_layout, check_sizes, size_rules
 
@@ -24,7 +24,7 @@ def _minimal(layout):
 
 
 @pytest.mark.parametrize("method,variant", [("MDCM", "text"), ("MSCM", "text"), ("MSCM", "published"),
-                                            ("VHCM", "text"), ("FDM", "text")])
+                                            ("MSCM", "table3"), ("VHCM", "text"), ("FDM", "text")])
 @pytest.mark.parametrize("bc", ["mixed", "dirichlet"])
 @pytest.mark.parametrize("m", [1, 2, 3, 8])
 def test_smallest_accepted_systems_are_nonsingular(method, variant, bc, m):
@@ -41,13 +41,13 @@ def test_smallest_accepted_systems_are_nonsingular(method, variant, bc, m):
 def test_size_rule_messages_name_the_rule():
     with pytest.raises(InputError) as exc:
         check_sizes(build_layout("MSCM", "mixed", 4, "text"), 3, 10, 10)
-    assert exc.value.argument == "--a" and "a ≥ δ" in exc.value.rule
+    assert exc.value.argument == "a" and "a ≥ δ" in exc.value.rule
     with pytest.raises(InputError) as exc:
         check_sizes(build_layout("MSCM", "mixed", 2, "published"), 2, 10, 10)
-    assert exc.value.argument == "--a" and "a ≥ 3h = δ + h" in exc.value.rule
+    assert exc.value.argument == "a" and "a ≥ 3h = δ + h" in exc.value.rule
     with pytest.raises(InputError) as exc:
         check_sizes(build_layout("MDCM", "mixed", 2), 8, 10, 2)
-    assert exc.value.argument == "--b" and "ℓ − b ≥" in exc.value.rule
+    assert exc.value.argument == "b" and "ℓ − b ≥" in exc.value.rule
     with pytest.raises(InputError) as exc:
         check_sizes(build_layout("VHCM", "mixed", 4), 8, 2, 8)
     assert "b − a ≥ 3h" in exc.value.rule

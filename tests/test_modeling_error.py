@@ -137,10 +137,11 @@ def test_table2_er_consistent_with_printed_delta():
 
 def test_table2_er_misprint_delta_1_8_m4_mdcm():
     """With the exact discrete Δ_max the entry (δ = 1/8, m = 4, MDCM) is 0.01252, printed 0.01249."""
-    cases = pytest.importorskip("pdcouple.cases")
-    case = cases.Case("MDCM", "dirichlet", Fraction(3), Fraction(1), Fraction(2), Fraction(1, 8), 4, U_D,
-                      arithmetic="exact")
-    dmax = sp.Rational(cases.run_case(case).delta_max)
+    import pdcouple
+    solved = pdcouple.solve(method="MDCM", bc="dirichlet", length=3, a=1, b=2, delta=Fraction(1, 8), m=4,
+                            solution=U_D, arithmetic="exact")
+    assert isinstance(solved.delta_max, Fraction)
+    dmax = sp.Rational(solved.delta_max)
     v = modeling_error(3, 1, 2, R(1, 8), U_D, "dirichlet").v_max
     er = abs(dmax - v) / v
     assert round(float(dmax), 7) == 0.0019049 and round(float(er), 5) == 0.01252 != 0.01249
@@ -170,12 +171,12 @@ def test_discrete_prediction_vhcm_leading_term():
 
 def test_discrete_delta_max_approaches_prediction():
     """E_r against the prediction is O(δ); against v_max it tends to 1/m² (Tables 1-2, δ → 0)."""
-    cases = pytest.importorskip("pdcouple.cases")
+    import pdcouple
     for method in ("MDCM", "VHCM"):
         errs = []
         for n in (32, 64):
-            case = cases.Case(method, "mixed", Fraction(3), Fraction(1), Fraction(2), Fraction(1, n), 2, U_N)
-            dmax = float(cases.run_case(case).delta_max)
+            dmax = float(pdcouple.solve(method=method, bc="mixed", length=3, a=1, b=2, delta=Fraction(1, n), m=2,
+                                        solution=U_N).delta_max)
             pred = float(discrete_prediction(3, 1, 2, R(1, n), 2, U_N, "mixed", method).v_max)
             errs.append(abs(dmax - pred) / pred)
         assert errs[1] < 0.07 and 0.4 < errs[1] / errs[0] < 0.6

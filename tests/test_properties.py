@@ -15,19 +15,20 @@
 """
 from __future__ import annotations
 
-from dataclasses import replace
 from fractions import Fraction
 
 import numpy as np
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
-from pdcouple.numeric import assemble
+from pdcouple.numeric.assemble import assemble
 from pdcouple.numeric.conditioning import cond2_dense
-from pdcouple.cases import Case, grid_sizes, kernel, run_case
+from paper_cases import changed, grid_sizes, nodal, paper_case, solve
+from pdcouple.kernels import kernel
 from pdcouple.symbolic.errors import InputError
+from pdcouple.symbolic.vocabulary import VARIANTS as MSCM_VARIANTS
 
 EPS = np.finfo(float).eps
-VARIANTS = (("MDCM", "text"), ("MSCM", "text"), ("MSCM", "published"), ("VHCM", "text"))
+VARIANTS = (("MDCM", "text"),) + tuple(("MSCM", v) for v in MSCM_VARIANTS) + (("VHCM", "text"),)
 PROPERTY = settings(max_examples=40, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
 
 small_rationals = st.builds(Fraction, st.integers(-9, 9), st.integers(1, 9))
@@ -47,7 +48,8 @@ def configurations(draw, degree=3):
     coeffs[degree] = coeffs[degree] or Fraction(1)
     solution = " + ".join(f"({c.numerator}/{c.denominator})*x**{k}" for k, c in enumerate(coeffs))
     E = draw(st.sampled_from([Fraction(1), Fraction(3, 7), Fraction(1000), Fraction(1, 1000)]))
-    case = Case(method, bc, (n1 + nd + n2) * h, n1 * h, (n1 + nd) * h, delta, m, solution, E, variant)
+    case = paper_case(method, bc, delta, m, variant, length=(n1 + nd + n2) * h, a=n1 * h, b=(n1 + nd) * h,
+                      solution=solution, E=E)
     try:
         grid_sizes(case)
     except InputError:
@@ -58,7 +60,7 @@ def configurations(draw, degree=3):
 @PROPERTY
 @given(case=configurations())
 def test_cubic_reproduced_exactly(case):
-    result = run_case(replace(case, arithmetic="exact"))
+    result = solve(changed(case, arithmetic="exact"))
     assert result.max_error == 0
     assert all(v == 0 for v in result.delta)
 
@@ -66,26 +68,21 @@ def test_cubic_reproduced_exactly(case):
 def _matrices(case):
     """The float64 systems of the coupled method and of FDM (matrices only)."""
     out = {}
-    for method in (case.method, "FDM"):
-        sizes = grid_sizes(replace(case, method=method))
-        mod = kernel(method, case.bc, case.m, case.variant)
-        system = assemble(mod, *sizes, case.h, case.E, np.zeros(sum(sizes) + 1))
-        out[method] = system
+    for method in (case.disc.method, "FDM"):
+        other = changed(case, method=method)
+        sizes = grid_sizes(other)
+        mod = kernel(method, case.problem.bc, case.disc.m, other.disc.kernel_variant)
+        out[method] = assemble(mod, *sizes, case.disc.h, case.problem.E, np.zeros(sum(sizes) + 1))
     return out
-
-
-def result_loads(case):
-    from pdcouple.cases import loads
-    return loads(case, sum(grid_sizes(case)))
 
 
 @PROPERTY
 @given(case=configurations())
 def test_float_error_within_condition_bound(case):
-    stable = run_case(case)
-    naive = run_case(replace(case, delta_method="naive"))
+    stable = solve(case)
+    naive = solve(changed(case, delta_method="naive"))
     systems = _matrices(case)
-    cm, fdm = systems[case.method], systems["FDM"]
+    cm, fdm = systems[case.disc.method], systems["FDM"]
     c = 4 * (cm.lower + cm.upper + 1)
     A_cm, A_f = cm.dense(), fdm.dense()
     cond_cm, cond_f = cond2_dense(A_cm), cond2_dense(A_f)
@@ -93,7 +90,7 @@ def test_float_error_within_condition_bound(case):
     norm_U = np.sqrt(2.0) * np.linalg.norm(u)  # every node is held by at most two copies
     naive_bound = c * EPS * (cond_cm * norm_U + cond_f * np.linalg.norm(u))
     assert np.max(np.abs(naive.delta)) <= naive_bound
-    data = result_loads(case)
+    data = nodal(case)
     b_norm = np.linalg.norm(np.concatenate((data.fb, [data.g, data.u0, data.ul])))
     inv_norms = cond_cm / np.linalg.norm(A_cm, 2) + cond_f / np.linalg.norm(A_f, 2)
     stable_bound = c * EPS * inv_norms * b_norm
@@ -104,8 +101,8 @@ def test_float_error_within_condition_bound(case):
 @PROPERTY
 @given(case=configurations(degree=4))
 def test_quartic_float_delta_matches_exact(case):
-    exact = np.array(run_case(replace(case, arithmetic="exact")).delta, dtype=float)
-    result = run_case(case)
+    exact = np.array(solve(changed(case, arithmetic="exact")).delta, dtype=float)
+    result = solve(case)
     scale = np.max(np.abs(exact))
     assume(scale > 0)
     assert np.max(np.abs(result.delta - exact)) <= 1e-10 * scale

@@ -1,30 +1,36 @@
 """The pieces of the cancellation-safe Δ that decide its cost: the paired residual runs, the
 in-place double-double update, the LDLᵀ tridiagonal runs, the noise-floor estimate and the
-stopping rules built on it (numeric.delta, numeric.solve)."""
+stopping rules built on it (numeric.residual, numeric.dd, numeric.segmented, numeric.refine)."""
 from __future__ import annotations
 
-from dataclasses import replace
 from fractions import Fraction
 
 import numpy as np
 import pytest
 import scipy.linalg
 
-from pdcouple.numeric import delta as stable
-from pdcouple.numeric.solve import SegmentedLU
-from pdcouple.cases import Case, _load_vector_dd, _solve_method, grid_sizes, loads, run_case
+from pdcouple.numeric import dd, refine
+from pdcouple.numeric import delta as delta_path
+from pdcouple.numeric.residual import dd_matrix, pair_runs, run_plan
+from pdcouple.numeric.segmented import SegmentedLU
+from pdcouple.numeric.residual import dd_rhs
+from paper_cases import grid_sizes, nodal, paper_case, solve, system as system_of
 
 
 def _system(method, bc, m, delta, solution="x**4", variant="text"):
-    case = Case(method, bc, Fraction(3), Fraction(1), Fraction(2), delta, m, solution, variant=variant)
-    sizes = grid_sizes(case)
-    data = loads(case, sum(grid_sizes(replace(case, method="FDM"))))
-    system, _ = _solve_method(case, method, sizes, data, {})
-    return case, sizes, data, system
+    case = paper_case(method, bc, delta, m, variant, solution=solution)
+    data = nodal(case)
+    return case, grid_sizes(case), data, system_of(case, data)
+
+
+def _constants(case):
+    """h, E and the peridynamic modulus K = κ E of the case (K = E for FDM)."""
+    E = case.problem.E
+    return case.disc.h, E, E * case.disc.kappa_factor if case.disc.method != "FDM" else E
 
 
 def _entries(singles, pairs):
-    """{(row, column): (hi, lo)} from a run plan split by ``_pair_runs``."""
+    """{(row, column): (hi, lo)} from a run plan split by ``pair_runs``."""
     out = {}
     for r0, length, col, a, lo, _ in singles:
         for i in range(r0, r0 + length):
@@ -44,10 +50,9 @@ def _entries(singles, pairs):
 @pytest.mark.parametrize("m", [1, 2, 5, 8])
 def test_paired_runs_cover_the_band_once(method, variant, bc, m):
     case, sizes, _, system = _system(method, bc, m, Fraction(m, 40), variant=variant)
-    K = case.E * case.kappa_factor if method != "FDM" else case.E
-    A = stable.dd_matrix(system.kernel, *sizes, case.h, case.E, K)
-    plan = stable._run_plan(A.hi, A.lo, A.lower, A.upper)
-    singles, pairs = stable._pair_runs(plan)
+    A = dd_matrix(system.kernel, *sizes, *_constants(case))
+    plan = run_plan(A.hi, A.lo, A.lower, A.upper)
+    singles, pairs = pair_runs(plan)
     assert _entries(singles, pairs) == _entries(plan, [])
     if method != "FDM" or bc == "dirichlet":
         assert pairs, "the symmetric stencils give pairs"
@@ -55,12 +60,12 @@ def test_paired_runs_cover_the_band_once(method, variant, bc, m):
 
 def test_paired_residual_is_double_double_accurate():
     case, sizes, _, system = _system("VHCM", "mixed", 6, Fraction(1, 10))
-    A = stable.dd_matrix(system.kernel, *sizes, case.h, case.E, case.E * case.kappa_factor)
+    h, E, K = _constants(case)
+    A = dd_matrix(system.kernel, *sizes, h, E, K)
     assert A._diagonals()[1]
     exact_ab = np.zeros(A.hi.shape, dtype=object)
-    system.kernel.banded(*sizes, np.array(system.kernel.values(Fraction(1), case.E, case.h,
-                                                               case.E * case.kappa_factor, Fraction),
-                                          dtype=object), exact_ab)
+    system.kernel.banded(*sizes, np.array(system.kernel.values(Fraction(1), E, h, K, Fraction), dtype=object),
+                         exact_ab)
     rng = np.random.default_rng(3)
     xh = rng.standard_normal(A.size)
     xl = xh * 2.0 ** -60 * rng.standard_normal(A.size)
@@ -78,13 +83,13 @@ def test_paired_residual_is_double_double_accurate():
 
 def test_in_place_update_is_two_sum_then_quick_two_sum():
     rng = np.random.default_rng(7)
-    n = 3 * stable.RESIDUAL_CHUNK + 5
+    n = 3 * dd.BLOCK_ROWS + 5
     xh = rng.standard_normal(n) * 1e3
     xl = xh * 2.0 ** -55 * rng.standard_normal(n)
     d = rng.standard_normal(n) * 1e-4
-    sh, se = stable.two_sum(xh, d)
-    want_h, want_l = stable._quick_two_sum(sh, se + xl)
-    size, scale = stable._accumulate(xh, xl, d.copy())
+    sh, se = dd.two_sum(xh, d)
+    want_h, want_l = dd.quick_two_sum(sh, se + xl)
+    size, scale = dd.accumulate(xh, xl, d.copy())
     assert np.array_equal(xh, want_h) and np.array_equal(xl, want_l)
     assert size == np.max(np.abs(d)) and scale == np.max(np.abs(want_h))
 
@@ -119,54 +124,54 @@ def test_noise_floor_predicts_where_refinement_stagnates():
     double-double residual; the one-solve estimate must be of that size."""
     case, sizes, data, system = _system("FDM", "mixed", 8, Fraction(8, 3 * 10 ** 5))
     lu = SegmentedLU(system.ab, system.lower, system.upper)
-    A = stable.dd_matrix(system.kernel, *sizes, case.h, case.E, case.E)
-    b = _load_vector_dd(system.kernel, sizes, data)
+    A = dd_matrix(system.kernel, *sizes, *_constants(case))
+    b = dd_rhs(system.kernel, *sizes, data.fb, data.g, data.u0, data.ul)
     xh, xl = np.zeros(A.size), np.zeros(A.size)
     corrections, noise = [], None
     for step in range(9):
         rh, rl = A.residual(b[0], b[1], xh, xl)
         if step == 1:
-            noise = stable.noise_floor(lu, rl)
+            noise = refine.noise_floor(lu, rl)
         d = lu.solve(rh + rl)
-        corrections.append(stable._accumulate(xh, xl, d)[0])
+        corrections.append(dd.accumulate(xh, xl, d)[0])
     floor = np.median(corrections[-4:])
     assert 0.05 * noise <= floor <= 20 * noise, (corrections, noise)
 
 
-def test_early_stops_lose_nothing_above_the_noise_floor():
+def test_early_stops_lose_nothing_above_the_noise_floor(monkeypatch):
     """The default stopping (reference to its noise floor, correction to the reference's error)
     against both refinements run to 2^-100 with no early stop, at δ = 1/2048, m = 8."""
-    case = Case("MSCM", "mixed", Fraction(3), Fraction(1), Fraction(2), Fraction(1, 2048), 8, "x**4")
-    fast = run_case(case)
+    case = paper_case("MSCM", "mixed", Fraction(1, 2048), 8)
+    fast = solve(case)
     noise = fast.refinement["reference"]["noise"]
     assert fast.refinement["converged"] and fast.refinement["reference"]["converged"]
     assert noise > 0
 
-    original = stable.refine
+    original, calls = refine.refine, []
 
     def to_the_end(*args, **kwargs):
         kwargs.update(tol=2.0 ** -100, floor=0.0, estimate_noise=False)
+        calls.append(kwargs)
         return original(*args, **kwargs)
 
-    stable.refine = to_the_end
-    try:
-        slow = run_case(case)
-    finally:
-        stable.refine = original
+    monkeypatch.setattr(refine, "refine", to_the_end)        # the reference (refined_solve)
+    monkeypatch.setattr(delta_path, "refine", to_the_end)    # the correction (stable_delta)
+    slow = solve(case)
+    monkeypatch.undo()
+    assert len(calls) == 2, "both refinements ran without early stops"
     assert slow.refinement["iterations"] >= fast.refinement["iterations"]
     assert np.max(np.abs(fast.delta - slow.delta)) <= 20 * noise + 2.0 ** -45 * abs(slow.delta_max)
 
 
 def _large(method, bc, m, cells, variant="text"):
-    solution = "x**4" if bc == "mixed" else "16/81*x**2*(3-x)**2"
-    h = Fraction(1, cells)
-    return Case(method, bc, Fraction(3), Fraction(1), Fraction(2), m * h, m, solution, variant=variant)
+    return paper_case(method, bc, Fraction(m, cells), m, variant)
 
 
 def _predicted(case):
     from pdcouple.symbolic.modeling_error import discrete_prediction
-    return float(discrete_prediction(case.length, case.a, case.b, case.delta, case.m, case.solution,
-                                     case.bc, method=case.method, E=case.E).v_max)
+    p, d = case.problem, case.disc
+    return float(discrete_prediction(p.length, p.patch.a, p.patch.b, d.delta, d.m, p.solution,
+                                     p.bc, method=d.method, E=p.E).v_max)
 
 
 @pytest.mark.parametrize("bc", ["mixed", "dirichlet"])
@@ -175,7 +180,7 @@ def test_mdcm_refinement_contracts_at_a_million_unknowns(bc):
     the row scaling of the core before gbtrf its correction contracted by only ~1e-2 per step at
     10⁶ unknowns (6 steps) and stagnated from 3·10⁶ on."""
     case = _large("MDCM", bc, 8, 333334)
-    result = run_case(case)
+    result = solve(case)
     assert result.refinement["converged"] and result.refinement["iterations"] <= 4
     assert result.delta_max == pytest.approx(_predicted(case), rel=1e-4)
 
@@ -187,6 +192,6 @@ def test_mdcm_refinement_contracts_at_a_million_unknowns(bc):
 @pytest.mark.parametrize("m", [2, 8, 32])
 def test_stable_delta_converges_at_three_million_unknowns(method, variant, bc, m):
     case = _large(method, bc, m, 10 ** 6, variant)
-    result = run_case(case)
+    result = solve(case)
     assert result.refinement["converged"] and result.refinement["reference"]["converged"]
     assert result.delta_max == pytest.approx(_predicted(case), rel=1e-4)

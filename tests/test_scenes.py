@@ -1,6 +1,7 @@
 """Scene files: the documented keys as written, bundled scenes, and bad scenes (one line, exit 2)."""
 from __future__ import annotations
 
+import json
 from fractions import Fraction
 from pathlib import Path
 
@@ -42,15 +43,32 @@ def test_table1_prints_the_paper_layout():
 
 
 def test_single_values_and_per_m_variant(tmp_path):
-    text = scene_text(nonlocal__delta='"1/8"', nonlocal__m="4", methods__use='"MSCM"',
+    text = scene_text(nonlocal__delta='"1/8"', nonlocal__m="4", methods__use='["MSCM"]',
                       methods__mscm_variant='{ "2" = "text", default = "published" }')
     scene = load_scene(write_scene(tmp_path, text))
     assert scene.variant("MSCM", 4) == "published" and scene.variant("MSCM", 2) == "text"
-    assert scene.variant("MDCM", 4) == "text"
+    assert scene.variant("MDCM", 4) is None
+    assert scene.discretization("MSCM", Fraction(1, 8), 4).variant == "published"
+
+
+@pytest.mark.parametrize("rule, expected", [('"paper"', {2: "text", 4: "published", 8: "published"}),
+                                            ('"paper-table3"', {2: "text", 4: "table3", 8: "table3"}),
+                                            ('"table3"', {2: "table3", 4: "table3", 8: "table3"})])
+def test_variant_rules_and_table3(tmp_path, rule, expected):
+    text = scene_text(methods__mscm_variant=rule).replace("mscm_variant", "variant")
+    scene = load_scene(write_scene(tmp_path, text))
+    assert {m: scene.variant("MSCM", m) for m in scene.ms} == expected
+    assert {scene.variant(method, 4) for method in ("MDCM", "VHCM")} == {None}
+
+
+def test_scene_use_must_be_a_list(tmp_path):
+    with pytest.raises(InputError) as info:
+        load_scene(write_scene(tmp_path, scene_text(methods__use='"MSCM"')))
+    assert "[methods] use = MSCM must be a list" in str(info.value)
 
 
 def test_body_force_matches_manufactured_solution(tmp_path):
-    text = scene_text(load__solution=None, nonlocal__m="2", methods__use='"MDCM"', output__want='["delta_max"]')
+    text = scene_text(load__solution=None, nonlocal__m="2", methods__use='["MDCM"]', output__want='["delta_max"]')
     text = text.replace('solution = "x**4"', 'body_force = "-12*x**2"\ntraction = "108"')
     scene = load_scene(write_scene(tmp_path, text, "force.toml"))
     assert scene.problems[0].solution.replace(" ", "") == "x**4"
@@ -66,22 +84,26 @@ def test_exact_arithmetic_reproduces_cubic(tmp_path):
 
 
 BAD = [
-    ({"nonlocal__a": '"1/16"', "nonlocal__delta": '["1/8"]'}, "[nonlocal] a = 1/16 must be ≥ δ = 1/8"),
+    ({"nonlocal__a": '"1/16"', "nonlocal__delta": '["1/8"]'},
+     ("[nonlocal] a = 1/16 (with δ = 1/8, m = 2, MDCM, neumann)", "a = 1/16 must be ≥ δ = 1/8")),
     ({"nonlocal__a": "0.25"}, "[nonlocal] a = 0.25 must be an exact rational"),
     ({"nonlocal__m": '["2"]'}, "[nonlocal] m = 2 must be a TOML integer"),
     ({"output__want": '["delta_max", "sparkle"]'}, "[output] want = sparkle must be one of"),
-    ({"methods__use": '["XYZ"]'}, "[methods] use = XYZ must be one of MDCM, MSCM, VHCM"),
-    ({"boundary__right": '"robin"'}, "[boundary] right = robin must be one of neumann, dirichlet"),
-    ({"nonlocal__b": '"47/16"'}, "[nonlocal] b = 47/16 must be ≤ ℓ − δ = 23/8"),
+    ({"methods__use": '["XYZ"]'}, "[methods] use = XYZ must be one of FDM, MDCM, MSCM, VHCM"),
+    ({"boundary__right": '"robin"'}, "[boundary] right = robin must be one of mixed, neumann, dirichlet"),
+    ({"nonlocal__b": '"47/16"'}, ("[nonlocal] b = 47/16 (with δ = 1/8, m = 2, MDCM, neumann)",
+                                  "b = 47/16 must be ≤ ℓ − δ = 23/8")),
     ({"nonlocal__a": '"1/3"'}, "[nonlocal] a = 1/3 (with δ = 1/8, m = 2"),
     ({"methods__arithmetic": '"quad"'}, "[methods] arithmetic = quad"),
-    ({"methods__mscm_variant": '"fancy"'}, "[methods] mscm_variant = fancy must be one of text, published"),
+    ({"methods__mscm_variant": '"fancy"'},
+     "[methods] mscm_variant = fancy must be one of text, published, table3, paper, paper-table3"),
     ({"load__solution": '"x**"'}, "[load] solution = x**"),
 ]
 
 
-@pytest.mark.parametrize("changes, message", BAD, ids=[b[1][:30] for b in BAD])
-def test_bad_scene_one_line_exit_2_no_files(tmp_path, changes, message):
+@pytest.mark.parametrize("changes, messages", [(c, m if isinstance(m, tuple) else (m,)) for c, m in BAD],
+                         ids=[(b[1] if isinstance(b[1], str) else b[1][0])[:30] for b in BAD])
+def test_bad_scene_one_line_exit_2_no_files(tmp_path, changes, messages):
     path = write_scene(tmp_path, scene_text(**changes))
     out = tmp_path / "out"
     status, stdout, stderr = run_cli([str(path), "--out", str(out)])
@@ -90,7 +112,7 @@ def test_bad_scene_one_line_exit_2_no_files(tmp_path, changes, message):
     lines = stderr.strip().splitlines()
     assert len(lines) == 1, stderr
     assert lines[0].startswith("pdcouple: error: scene.toml: ")
-    assert message in lines[0]
+    assert all(message in lines[0] for message in messages), lines[0]
     assert not out.exists() or not any(out.iterdir())
 
 
@@ -141,11 +163,12 @@ def test_progress_bar_only_on_a_terminal(tmp_path, capsys):
     assert status == 0 and stderr == ""
     from pdcouple.graph import Progress
     bar = Progress(3, enabled=True)
-    for _ in range(3):
-        bar.step("solve")
-    assert "3/3" in capsys.readouterr().err
+    for i in range(3):
+        bar.step(1, "solve", last=i == 2)
+    drawn = capsys.readouterr().err
+    assert " 33.3% solve" in drawn and "100.0% solve" in drawn and drawn.endswith("\n")
     silent = Progress(3, enabled=False)
-    silent.step("solve")
+    silent.step(1, "solve", last=True)
     assert capsys.readouterr().err == ""
 
 
@@ -179,3 +202,30 @@ def test_bundled_scene_runs_and_writes(path, tmp_path):
         if name.startswith("fig"):
             assert (tmp_path / f"{name}.png").stat().st_size > 0 and (tmp_path / f"{name}.pdf").stat().st_size > 0
     assert (tmp_path / f"{path.stem}.json").exists()
+
+
+def test_case_outputs_share_the_solve_schema(tmp_path, capsys):
+    """delta, solution, delta_max and relative_error are case records with the keys of
+    `pdcouple solve --json`; delta is the horizon, the Δ(x) array is `profile` beside `x`."""
+    from pdcouple.cli import main
+    text = scene_text(nonlocal__delta='"1/8"', nonlocal__m="2",
+                      output__want='["delta", "solution", "delta_max", "relative_error"]')
+    results = run_json(write_scene(tmp_path, text))["results"]
+    assert main(["solve", "--method", "MDCM,MSCM,VHCM", "--delta", "1/8", "--m", "2", "--json"]) == 0
+    solve_records = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    schema = set(solve_records[0])
+    assert {"variant", "delta", "converged", "relative_error", "v_max"} <= schema
+    for name in ("delta_max", "relative_error"):
+        assert [set(r) for r in results[name]] == [schema] * 3
+    assert [set(r) - schema for r in results["delta"]] == [{"x", "profile"}] * 3
+    assert [set(r) - schema for r in results["solution"]] == [{"x", "u"}] * 3
+    for rec, solved in zip(results["relative_error"], solve_records):
+        assert rec["method"] == solved["method"] and rec["delta_max"] == pytest.approx(solved["delta_max"], rel=1e-12)
+        assert rec["relative_error"] == pytest.approx(solved["relative_error"], rel=1e-9)
+        assert rec["variant"] == ("text" if rec["method"] == "MSCM" else None)
+    for rec in results["delta"]:
+        assert rec["delta"] == "1/8" and len(rec["profile"]) == len(rec["x"]) == 49
+        assert max(rec["profile"], key=abs) == pytest.approx(rec["delta_max"], rel=1e-12)
+    for rec in results["solution"]:
+        error = max(abs(u - x ** 4) for x, u in zip(rec["x"], rec["u"]))
+        assert error == pytest.approx(rec["max_error_vs_solution"], rel=1e-9)

@@ -7,13 +7,14 @@ import mpmath
 import numpy as np
 import pytest
 
-from pdcouple.numeric import assemble
-from pdcouple.numeric.solve import have_flint, solve_exact, solve_float, solve_mpmath
-from pdcouple.cases import kernel
+from pdcouple.numeric.assemble import assemble
+from pdcouple.numeric.exact import PROGRESS_CALLS, exact_split
+from pdcouple.numeric.solve import have_flint, solve, solve_exact, solve_float, solve_mpmath
+from pdcouple.numeric.kernels import shipped_kernel as kernel
 
 
-def _system(arithmetic, method="MSCM", variant="published", m=4):
-    n1, nd, n2 = 8 * m // 2 + 4, 10, 9
+def _system(arithmetic, method="MSCM", variant="published", m=4, outer=9):
+    n1, nd, n2 = 8 * m // 2 + 4, 10, outer
     h = Fraction(1, 3 * m)
     xs = [k * h for k in range(n1 + nd + n2 + 1)]
     fb = [-12 * t * t + Fraction(1, 7) for t in xs]
@@ -64,7 +65,7 @@ def test_segmented_lu_matches_lapack_on_large_systems(method, variant, bc, m):
     """The segmented LU (tridiagonal runs folded into a banded core) is backward stable like LAPACK gbsv:
     the normwise backward error ‖A x − b‖ / (‖A‖ ‖x‖ + ‖b‖) stays a modest multiple of eps for both."""
     import scipy.linalg
-    from pdcouple.numeric.solve import SegmentedLU
+    from pdcouple.numeric.segmented import SegmentedLU
     rng = np.random.default_rng(7)
     n1, nd, n2 = 1500 + m, 1200, 1700
     h = Fraction(1, 900)
@@ -87,3 +88,41 @@ def test_segmented_lu_matches_lapack_on_large_systems(method, variant, bc, m):
         assert backward_error(got, rhs) <= 10 * max(backward_error(expect, rhs), np.finfo(float).eps)
     assert np.array_equal(system.ab, ab_before)
     assert np.allclose(solve_float(system), ref, rtol=1e-6, atol=1e-9 * np.max(np.abs(ref)))
+
+
+def _recorder():
+    calls = []
+    return calls, lambda done, total: calls.append((done, total))
+
+
+def _check_reports(calls, size):
+    """At most PROGRESS_CALLS reports, rows strictly increasing, the last one (size, size)."""
+    assert 1 <= len(calls) <= PROGRESS_CALLS
+    assert all(total == size for _, total in calls)
+    done = [d for d, _ in calls]
+    assert done == sorted(set(done)) and done[-1] == size and all(0 < d < size for d in done[:-1])
+
+
+@pytest.mark.parametrize("use_flint", [True, False] if have_flint() else [False])
+@pytest.mark.parametrize("outer", [9, 400])
+def test_exact_progress_reports_rows_and_changes_nothing(use_flint, outer):
+    system = _system("exact", outer=outer)
+    assert exact_split(system.ab, system.lower, system.upper) is not None   # both ends eliminated
+    calls, report = _recorder()
+    with_progress = solve_exact(system, use_flint=use_flint, progress=report)
+    _check_reports(calls, system.size)
+    if system.size > PROGRESS_CALLS:
+        assert len(calls) >= PROGRESS_CALLS // 2, "reports spread over the rows, not only the last"
+    assert list(with_progress) == list(solve_exact(system, use_flint=use_flint))
+
+
+def test_solve_passes_progress_to_exact_and_mpmath_only():
+    for arithmetic in ("exact", "mpmath"):
+        system = _system(arithmetic, "VHCM", "text", 3)
+        calls, report = _recorder()
+        with mpmath.workdps(30):
+            solve(system, progress=report)
+        _check_reports(calls, system.size)
+    calls, report = _recorder()
+    solve(_system("float64"), progress=report)
+    assert calls == []

@@ -11,8 +11,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from paper_cases import paper_case
-from pdcouple.cases import run_case
+from paper_cases import paper_case, solve
 from test_stability import BCS, VARIANTS, exact_refined
 
 
@@ -21,7 +20,7 @@ from test_stability import BCS, VARIANTS, exact_refined
 def test_stable_delta_max_at_delta_1_over_2048(method, variant, bc):
     case = paper_case(method, bc, Fraction(1, 2048), 8, variant)
     values, dmax = exact_refined(case)
-    result = run_case(case)
+    result = solve(case)
     assert result.refinement["converged"]
     assert abs(float(result.delta_max) - float(dmax)) <= 1e-8 * abs(float(dmax))
     assert np.max(np.abs(result.delta - values)) <= 1e-8 * abs(dmax)

@@ -11,9 +11,7 @@ from fractions import Fraction
 
 import pytest
 
-from pdcouple.cases import run_case, solve_reference
-
-from paper_cases import paper_case
+from paper_cases import paper_case, reference, solve
 
 # (δ, m): (MDCM, MSCM, VHCM) as printed in the paper.
 TABLE1 = {
@@ -38,11 +36,11 @@ MISPRINT_CORRECT = 0.0003537
 
 def _computed(bc: str, inv_delta: int, m: int) -> dict[str, float]:
     delta = Fraction(1, inv_delta)
-    ref = solve_reference(paper_case("FDM", bc, delta, m))
+    ref = reference(paper_case("FDM", bc, delta, m))
     out = {}
     for method in ("MDCM", "MSCM", "VHCM"):
         variant = "published" if method == "MSCM" and m >= 4 else "text"
-        out[method] = float(run_case(paper_case(method, bc, delta, m, variant), ref).delta_max)
+        out[method] = float(solve(paper_case(method, bc, delta, m, variant), ref).delta_max)
     return out
 
 
@@ -63,7 +61,7 @@ def test_published_and_text_variants_differ_by_a_few_percent():
     """The notes: the MSCM variants differ by 2–5 % at δ = 1/8 and by under 1 % at δ = 1/64."""
     for inv_delta, lo, hi in ((8, 0.005, 0.06), (64, 0.0, 0.01)):
         delta = Fraction(1, inv_delta)
-        ref = solve_reference(paper_case("FDM", "mixed", delta, 4))
-        text = float(run_case(paper_case("MSCM", "mixed", delta, 4, "text"), ref).delta_max)
-        pub = float(run_case(paper_case("MSCM", "mixed", delta, 4, "published"), ref).delta_max)
+        ref = reference(paper_case("FDM", "mixed", delta, 4))
+        text = float(solve(paper_case("MSCM", "mixed", delta, 4, "text"), ref).delta_max)
+        pub = float(solve(paper_case("MSCM", "mixed", delta, 4, "published"), ref).delta_max)
         assert lo <= abs(pub - text) / pub <= hi

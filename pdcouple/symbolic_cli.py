@@ -18,17 +18,17 @@ TAYLOR_OPERATORS = ("pd", "pd-continuous", "sigma-plus", "sigma-minus", "sigma-m
 
 
 def add_vmax_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    parser.add_argument("--bc", default="mixed", help="mixed (u(0) = 0, traction at l) or dirichlet")
+    parser.add_argument("--bc", default="mixed", help="mixed (u(0) given, traction at ℓ; alias neumann) or dirichlet (default mixed)")
     parser.add_argument("--horizon", default="constant",
-                        help="constant (MDCM, MSCM) or variable (eq. 26, VHCM)")
+                        help="constant (MDCM, MSCM) or variable (eq. 26, VHCM) (default constant)")
     parser.add_argument("--profile", default=None,
-                        help="user piecewise-linear horizon 'x0:d0,x1:d1,...' from a to b (overrides --horizon)")
-    parser.add_argument("--length", required=True, help="bar length l, exact (e.g. 7/2)")
-    parser.add_argument("--a", required=True, help="left interface a, 0 < a < b")
-    parser.add_argument("--b", required=True, help="right interface b, a < b < l")
-    parser.add_argument("--delta", required=True, help="horizon, exact (1/10), or the symbol 'delta' for a closed form")
-    parser.add_argument("--solution", required=True, help="polynomial manufactured solution u(x), e.g. 'x**4'")
-    parser.add_argument("--E", default="1", help="modulus of elasticity (cancels in v)")
+                        help="user piecewise-linear horizon 'x0:d0,x1:d1,...' from a to b (overrides --horizon; default none)")
+    parser.add_argument("--length", required=True, help="bar length ℓ, exact (e.g. 7/2); required")
+    parser.add_argument("--a", required=True, help="left interface a, 0 < a < b; required")
+    parser.add_argument("--b", required=True, help="right interface b, a < b < ℓ; required")
+    parser.add_argument("--delta", required=True, help="horizon, exact (1/10), or the symbol 'delta' for a closed form; required")
+    parser.add_argument("--solution", required=True, help="polynomial manufactured solution u(x), e.g. 'x**4'; required")
+    parser.add_argument("--E", default="1", help="modulus of elasticity (cancels in v) (default 1)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     return parser
 
@@ -55,23 +55,31 @@ def run_vmax(args: dict) -> dict:
     for name in ("length", "a", "b", "delta", "solution"):
         if args.get(name) is None:
             raise InputError(f"--{name}", "is required")
+    from pdcouple.symbolic.vocabulary import bc
     return vmax_report(args["length"], args["a"], args["b"], args["delta"], args["solution"],
-                       args.get("bc") or "mixed", profile or horizon, args.get("E") or "1")
+                       bc(args.get("bc") or "mixed"), profile or horizon, args.get("E") or "1")
 
 
 def add_taylor_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    parser.add_argument("--operator", required=True, help="one of " + ", ".join(TAYLOR_OPERATORS))
-    parser.add_argument("--order", default="4", help="keep terms up to (small parameter)**order")
-    parser.add_argument("--m", default=None, help="m = delta/h for pd-stencil (and for FD stencils in delta)")
+    parser.add_argument("--operator", required=True, help="one of " + ", ".join(TAYLOR_OPERATORS) + "; required")
+    parser.add_argument("--order", default="4", help="keep terms up to (small parameter)**order (default 4)")
+    parser.add_argument("--m", default=None, help="m = δ/h for pd-stencil (and for FD stencils in δ) (default none)")
     parser.add_argument("--horizon-nodes", dest="horizon_nodes", default=None,
-                        help="node horizon q (in units of h) for vhcm-node")
-    parser.add_argument("--variable", default=None, help="expand in 'h' or 'delta' (default: natural one)")
+                        help="node horizon q (in units of h) for vhcm-node (default none)")
+    parser.add_argument("--variable", default=None, help="expand in 'h' or 'delta' (default: the operator's natural one)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object: the terms as exact strings")
     return parser
 
 
 def run_taylor(args: dict) -> str:
     """The text printed by ``pdcouple taylor``."""
-    from pdcouple.symbolic.taylor import render
+    return taylor_report(args)["text"]
+
+
+def taylor_report(args: dict) -> dict:
+    """The JSON object of ``pdcouple taylor --json``: the expansion's terms as exact strings, and its text."""
+    import sympy as sp
+    from pdcouple.symbolic.taylor import OPERATORS, _resolve, expansion_of
 
     name = args.get("operator")
     if name not in TAYLOR_OPERATORS:
@@ -89,4 +97,11 @@ def run_taylor(args: dict) -> str:
         raise InputError("--horizon-nodes", "is required for vhcm-node")
     if variable == "delta" and name in ("central-second", "forward", "backward") and m is None:
         raise InputError("--m", "is required to write an FD stencil in delta = m h")
-    return render(name, order, m=m, horizon_nodes=q, in_delta=None if variable is None else variable == "delta")
+    options = dict(m=m, horizon_nodes=q, in_delta=None if variable is None else variable == "delta")
+    expansion = expansion_of(name, order, **options)
+    resolved = _resolve(name, m)
+    return {"operator": resolved, "description": OPERATORS.get(resolved, resolved), "order": order, "m": m,
+            "horizon_nodes": q, "variable": sp.sstr(expansion.variable), "lhs": expansion.lhs,
+            "terms": [{"derivative": int(k), "coefficient": sp.sstr(c)} for k, c in expansion.terms],
+            "remainder": f"O({sp.sstr(expansion.variable ** expansion.remainder)})",
+            "text": f"{resolved}: {OPERATORS.get(resolved, resolved)}\n{expansion}"}

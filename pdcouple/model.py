@@ -1,0 +1,271 @@
+"""The problem model: what is solved, how it is discretized, and in which arithmetic.
+
+Three small frozen, keyword-only dataclasses, built by every front end (CLI flags, scene files,
+the Python API) from its own input and checked here, in one place each:
+
+* :class:`Problem` — the bar [0, ℓ], its modulus E, the manufactured solution u(x) (f_b = −E u″
+  and g = E u′(ℓ) follow, eqs. 1–3), the boundary conditions (``mixed``: u(0) given and the
+  traction at ℓ; ``dirichlet``: u(0) and u(ℓ) given) and the nonlocal patches (a, b) where
+  peridynamics is wanted. The patches are a tuple so that several patches are data, not a new
+  code path; the coupled kernels of section 5 couple one patch.
+* :class:`Discretization` — the method (FDM, MDCM, MSCM, VHCM), the MSCM variant (None for the
+  other methods), the horizon δ, m = δ/h and the κ scaling of section 6.3.
+* :class:`SolverOptions` — float64, exact or mpmath arithmetic, and the Δ method in float64.
+
+Every value inside is exact (``fractions.Fraction``). Errors are
+:class:`~pdcouple.symbolic.errors.InputError` naming the *field* (``a``, ``delta``, ``method``, …);
+each front end words the field its own way (:mod:`pdcouple.vocabulary`).
+
+:func:`geometry` checks a (problem, discretization, options) triple against section 5.1 (grid,
+overlaps) and the size rules of the method's layout, and returns the sizes (n1, nd, n2) of eq. (30).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from fractions import Fraction
+from functools import lru_cache
+
+from pdcouple.symbolic import vocabulary as words
+from pdcouple.symbolic.errors import InputError
+from pdcouple.symbolic.numbers import fraction_str, parse_int, parse_positive, parse_rational
+
+FLOAT_RANGE = (1e-150, 1e150)   # E, δ, ℓ: E/h² and its products stay finite and normal in float64
+MAX_M = 4096
+
+
+@dataclass(frozen=True, kw_only=True)
+class Patch:
+    """A nonlocal patch (a, b): peridynamics on [a, b], coupled to finite differences outside."""
+
+    a: Fraction
+    b: Fraction
+
+
+@dataclass(frozen=True, kw_only=True)
+class Problem:
+    length: Fraction
+    bc: str = "mixed"
+    E: Fraction = Fraction(1)
+    solution: str = "x**4"
+    patches: tuple[Patch, ...] = ()
+
+    @property
+    def right(self) -> str:
+        return words.right_end(self.bc)
+
+    @property
+    def patch(self) -> Patch:
+        """The one patch of the coupled kernels (section 5)."""
+        return self.patches[0]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Discretization:
+    method: str
+    delta: Fraction
+    m: int
+    variant: str | None = None
+    kappa_factor: Fraction = Fraction(1)
+
+    @property
+    def h(self) -> Fraction:
+        return self.delta / self.m
+
+    @property
+    def kernel_variant(self) -> str:
+        return self.variant or "text"
+
+
+@dataclass(frozen=True, kw_only=True)
+class SolverOptions:
+    arithmetic: str = "float64"
+    dps: int = words.DEFAULT_DPS
+    delta_method: str = "stable"
+
+    @property
+    def name(self) -> str:
+        return words.arithmetic_name(self.arithmetic, self.dps)
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Sizes (n1, nd, n2) of eq. (30) in grid spacings and the unknown count of the method."""
+
+    sizes: tuple[int, int, int]
+    unknowns: int = field(compare=False)
+
+    @property
+    def n(self) -> int:
+        return sum(self.sizes)
+
+
+def _rational(value, name: str, positive: bool = False) -> Fraction:
+    if isinstance(value, Fraction):
+        result = value
+    elif isinstance(value, int) and not isinstance(value, bool):
+        result = Fraction(value)
+    elif isinstance(value, str):
+        return parse_positive(value, name) if positive else parse_rational(value, name)
+    else:
+        raise InputError(name, f"must be an exact rational such as '1/8' or an integer, got {value!r}")
+    if positive and result <= 0:
+        raise InputError(name, f"must be positive, got {fraction_str(result)}")
+    return result
+
+
+def _integer(value, name: str) -> int:
+    if isinstance(value, int) and not isinstance(value, bool):
+        text = str(value)
+    elif isinstance(value, str):
+        text = value
+    else:
+        raise InputError(name, f"must be an integer, got {value!r}")
+    return parse_int(text, name, minimum=1, maximum=MAX_M)
+
+
+def make_problem(*, length, bc="mixed", E=1, solution="x**4", patches=None, a=None, b=None) -> Problem:
+    """A :class:`Problem` from exact values or strings that parse ('3', '1/8'); ``a``/``b`` give one patch."""
+    if patches is None:
+        patches = () if a is None and b is None else ((a, b),)
+    elif a is not None or b is not None:
+        raise InputError("patches", "give the patches or a and b, not both")
+    items = []
+    for item in patches:
+        pa, pb = (item.a, item.b) if isinstance(item, Patch) else item
+        items.append(Patch(a=_rational(pa, "a"), b=_rational(pb, "b")))
+    if not isinstance(solution, str):
+        raise InputError("solution", f"must be an expression string such as 'x**4', got {solution!r}")
+    return Problem(length=_rational(length, "length", positive=True), bc=words.bc(bc),
+                   E=_rational(E, "E", positive=True), solution=solution, patches=tuple(items))
+
+
+def make_discretization(*, method, delta, m, variant=None, kappa_factor=1) -> Discretization:
+    """A :class:`Discretization`; ``variant`` may be a variant, a rule name (``paper``) or None (``text``)."""
+    name = words.method(method)
+    m = _integer(m, "m")
+    rule = words.variant(variant) if isinstance(variant, str) else variant
+    return Discretization(method=name, delta=_rational(delta, "delta", positive=True), m=m,
+                          variant=words.variant_for(name, m, rule if rule is not None else "text"),
+                          kappa_factor=_rational(kappa_factor, "kappa_factor"))
+
+
+def make_options(*, arithmetic="float64", delta_method="stable") -> SolverOptions:
+    name, dps = words.arithmetic(arithmetic)
+    return SolverOptions(arithmetic=name, dps=dps or words.DEFAULT_DPS, delta_method=words.delta_method(delta_method))
+
+
+def _on_grid(value: Fraction, h: Fraction, field_name: str, name: str) -> int:
+    ratio = value / h
+    if ratio.denominator != 1:
+        raise InputError(field_name, f"{name} = {fraction_str(value)} must lie on the grid h = δ/m = "
+                                     f"{fraction_str(h)} ({name}/h = {fraction_str(ratio)} is not an integer)")
+    return int(ratio)
+
+
+def _float_range(problem: Problem, disc: Discretization) -> None:
+    low, high = (Fraction(bound) for bound in FLOAT_RANGE)
+    for value, name in ((problem.length, "length"), (disc.delta, "delta"), (problem.E, "E")):
+        if not low <= value <= high:
+            shown = fraction_str(value) if len(fraction_str(value)) <= 40 else ("≈ 0" if value < low else "too large")
+            raise InputError(name, f"must lie in [{FLOAT_RANGE[0]:g}, {FLOAT_RANGE[1]:g}] for float64 arithmetic, "
+                                   f"got {shown} (use arithmetic exact or mpmath:50)")
+
+
+def _patch_rules(problem: Problem, disc: Discretization) -> Patch:
+    """The coupled kernels take one patch (a, b) with 0 < a < b < ℓ and both overlaps in the bar."""
+    if len(problem.patches) != 1:
+        raise InputError("patches", f"{disc.method} couples exactly one nonlocal patch (a, b), "
+                                    f"got {len(problem.patches)}")
+    p, length = problem.patch, problem.length
+    if not 0 < p.a < p.b < length:
+        raise InputError("a" if not 0 < p.a < length else "b",
+                         f"the interfaces must satisfy 0 < a < b < ℓ, got a = {fraction_str(p.a)}, "
+                         f"b = {fraction_str(p.b)}, ℓ = {fraction_str(length)}")
+    if p.a < disc.delta:
+        raise InputError("a", f"the overlap [a − δ, a] must lie in the bar: a = {fraction_str(p.a)} must be "
+                              f"≥ δ = {fraction_str(disc.delta)} for {disc.method}")
+    if p.b > length - disc.delta:
+        raise InputError("b", f"the overlap [b, b + δ] must lie in the bar: b = {fraction_str(p.b)} must be "
+                              f"≤ ℓ − δ = {fraction_str(length - disc.delta)} for {disc.method}")
+    return p
+
+
+def geometry(problem: Problem, disc: Discretization, options: SolverOptions = SolverOptions()) -> Geometry:
+    """(n1, nd, n2) of eq. (30) after every rule of section 5.1 and of the method's layout.
+
+    FDM ignores the patches: its one copy covers the whole bar, sizes (n, 0, 0).
+    """
+    from .limits import check_unknowns
+    if options.arithmetic == "float64":
+        _float_range(problem, disc)
+    h = disc.h
+    n = _on_grid(problem.length, h, "delta", "ℓ")
+    check_unknowns(n + 1, options.arithmetic, argument="delta", what=f"h = {fraction_str(h)}:")
+    if disc.method == "FDM":
+        sizes = (n, 0, 0)
+    else:
+        p = _patch_rules(problem, disc)
+        n1, nb = _on_grid(p.a, h, "a", "a"), _on_grid(p.b, h, "b", "b")
+        sizes = (n1, nb - n1, n - nb)
+    _resources(disc, options, n + 1 + (2 * disc.m + 3 if disc.method != "FDM" else 0), sizes[1])
+    unknowns = _size_rules(disc, problem.bc, sizes)
+    check_unknowns(unknowns, options.arithmetic, argument="delta",
+                   what=f"{disc.method} with h = {fraction_str(h)}:")
+    return Geometry(sizes, unknowns)
+
+
+def band_bound(method: str, m: int) -> int:
+    """Diagonals on either side of the main one in every layout of ``method`` (≤ m + 4; FDM 3).
+
+    A bound the resource guards use before any layout is built (building a VHCM layout for large
+    m is itself costly); tests check it against the band widths of the generated kernels.
+    """
+    return 3 if method == "FDM" else m + 4
+
+
+def _resources(disc: Discretization, options: SolverOptions, unknowns: int, nd: int) -> None:
+    """Memory (band × unknowns) and, in exact or mpmath arithmetic, time: refused before anything is built."""
+    from .limits import check_cost, check_memory
+    band = band_bound(disc.method, disc.m)
+    what = f"{disc.method} with δ = {fraction_str(disc.delta)}, m = {disc.m}:"
+    check_memory(unknowns, band, band, options.arithmetic, options.delta_method, what=what)
+    if options.arithmetic != "float64":
+        pd_nodes = nd + 2 * disc.m + 1 if disc.method != "FDM" else 0
+        check_cost(disc.method, unknowns, pd_nodes, disc.m, options.arithmetic, options.dps, what=what)
+
+
+@lru_cache(maxsize=512)
+def _layout(method: str, bc: str, m: int, variant: str):
+    from pdcouple.symbolic.layouts import build_layout
+    return build_layout(method, bc, m, variant)
+
+
+def _size_rules(disc: Discretization, bc: str, sizes: tuple[int, int, int]) -> int:
+    """The unknown count, after the size rules that the layout derives (symbolic.layouts.size_rules)."""
+    from pdcouple.symbolic.codegen import check_generation
+    from pdcouple.symbolic.layouts import check_sizes, dof_count
+    check_generation(disc.method, disc.m, "m")
+    layout = _layout(disc.method, bc, disc.m, disc.kernel_variant)
+    check_sizes(layout, *sizes)
+    return dof_count(layout, *sizes)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Case:
+    """One combination to solve: a problem, its discretization and the solver options."""
+
+    problem: Problem
+    disc: Discretization
+    options: SolverOptions = SolverOptions()
+
+
+def make_case(*, method, delta, m, length=3, a=1, b=2, bc="mixed", solution="x**4", E=1, variant=None,
+              arithmetic="float64", delta_method="stable", kappa_factor=1, patches=None) -> Case:
+    """A checked :class:`Case` from keyword arguments (exact values or strings that parse)."""
+    if patches is not None:
+        a = b = None
+    problem = make_problem(length=length, bc=bc, E=E, solution=solution, a=a, b=b, patches=patches)
+    disc = make_discretization(method=method, delta=delta, m=m, variant=variant, kappa_factor=kappa_factor)
+    options = make_options(arithmetic=arithmetic, delta_method=delta_method)
+    geometry(problem, disc, options)
+    return Case(problem=problem, disc=disc, options=options)
