@@ -138,8 +138,20 @@ def publish(directory, files: dict[str, bytes]) -> list[str]:
             raise InputError("--out", f"cannot write under {directory}: {exc.strerror or exc}; "
                                       f"nothing was changed") from None
         raise
-    _clean(stage, [])
+    _finish(stage)
     return [str(target) for target, _ in published]
+
+
+def _finish(stage: Path) -> None:
+    """Remove the staging directory after a complete publication. The result is in place, so an
+    interrupt or a failing call here does not undo it: the removal is retried and completed."""
+    for _ in range(3):
+        try:
+            _clean(stage, [])
+        except BaseException:       # noqa: BLE001 - the files are published; finish tidying up
+            continue
+        if not stage.exists():
+            return
 
 
 def _roll_back(published: list[tuple[Path, Path | None]]) -> None:
@@ -156,6 +168,16 @@ def _roll_back(published: list[tuple[Path, Path | None]]) -> None:
 def _clean(stage: Path | None, created: list[Path]) -> None:
     if stage is not None:
         shutil.rmtree(stage, ignore_errors=True)
+        if stage.exists():                 # one failed call inside rmtree: remove it entry by entry
+            for entry in stage.iterdir():
+                try:
+                    entry.unlink()
+                except OSError:
+                    pass
+            try:
+                stage.rmdir()
+            except OSError:
+                pass
     for path in created:
         try:
             path.rmdir()

@@ -26,7 +26,7 @@ def scene_from_options(values: dict):
     options = model.make_options(arithmetic=raw["arithmetic"], delta_method=raw["delta_method"])
     man = manufactured_solution(problem.solution, problem.E)
     if options.arithmetic == "exact":
-        man.exact(man.fb, "solution")
+        man.exact(man.fb, "arithmetic")
     scene = Scene(path="<command line>", title="pdcouple solve", problems=(problem,), deltas=tuple(raw["delta"]),
                   ms=tuple(raw["m"]), methods=tuple(raw["method"]), variants=raw["variant"], options=options,
                   outputs=("relative_error",), fixed_m=raw["m"][0], fixed_delta=raw["delta"][0])

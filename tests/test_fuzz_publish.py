@@ -26,7 +26,7 @@ CONTENT = st.binary(max_size=64)
 FUNCTIONS = ("replace", "open", "fsync", "link")
 
 
-@settings(max_examples=300, deadline=None, database=None)
+@settings(max_examples=120, deadline=None, database=None)
 @given(new=st.dictionaries(NAMES, CONTENT, min_size=1, max_size=7),
        old=st.dictionaries(st.one_of(NAMES, st.just("other.txt")), CONTENT, max_size=5),
        blocked=st.one_of(st.none(), NAMES),

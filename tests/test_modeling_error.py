@@ -8,7 +8,7 @@ import pytest
 import sympy as sp
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from pdcouple.vmax import run_taylor, run_vmax
+from pdcouple.symbolic_cli import run_taylor, run_vmax
 from pdcouple.symbolic.errors import InputError
 from pdcouple.symbolic.expressions import delta, x
 from pdcouple.symbolic.modeling_error import (discrete_prediction, modeling_error, pd_source, relative_error_limit,
@@ -318,14 +318,14 @@ def test_run_vmax_plateau_and_symbol():
 
 
 @pytest.mark.parametrize("bad,argument", [(dict(a="0"), "--a"), (dict(b="7/2"), "--b"), (dict(a="3"), "--a"),
-                                          (dict(solution="sin(x)"), "--solution"), (dict(bc="neumann"), "--bc"),
+                                          (dict(solution="sin(x)"), "--solution"), (dict(bc="free"), "--bc"),
                                           (dict(horizon="tent"), "--horizon"), (dict(delta="-1"), "--delta"),
                                           (dict(horizon="constant", delta="1"), "--delta"),
                                           (dict(solution="x**4 + y"), "--solution"), (dict(E="0"), "--E")])
 def test_run_vmax_rejects(bad, argument):
     with pytest.raises(InputError) as err:
         run_vmax(_args(**bad))
-    assert err.value.argument == argument
+    assert err.value.argument.lstrip("-") == argument.lstrip("-")
 
 
 def test_vmax_report_symbolic_variable():

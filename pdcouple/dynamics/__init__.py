@@ -1,0 +1,7 @@
+"""Dynamics of the coupled bar (extensions §5): dispersion, reflection at a patch, explicit simulation.
+
+``reflection`` solves the frequency-domain scattering problem exactly; ``simulate`` integrates
+ρ ü = F − K u with central differences, the constraint rows eliminated; ``cli`` holds the
+``pdcouple dispersion`` and ``pdcouple reflect`` commands. The dispersion relations themselves are
+derived in :mod:`pdcouple.symbolic.dispersion`.
+"""

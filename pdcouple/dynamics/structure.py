@@ -1,0 +1,156 @@
+"""Which rows of a static system are equations of motion, and which unknown each one moves.
+
+Dynamics (docs/dynamics.md, extensions §5) reads the static system K U = F of a method as
+ρ ü = F − K u on its *inertial* rows — every finite-difference interior row and every
+peridynamic row, each for its own unknown (the node it is written at, in the copy it belongs to)
+— while all other rows (boundary, displacement copy, stress matching) are constraints that hold
+at every instant. The layouts of :mod:`pdcouple.symbolic.layouts` say this as data: a row block
+with right-hand side ``fb`` is an equation of motion, its one term names the copy, and the
+kernel's copy map gives each unknown's node. :func:`structure` turns that into index arrays;
+:func:`fully_nonlocal` builds the static system of the fully nonlocal model "PD" (extensions §4,
+node horizon q_k = min(k, n − k, m)) from the exact trapezoid stencils, with the same structure.
+
+Main entry points: :func:`coupled_system`, :func:`fully_nonlocal`, :class:`Structure`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+import scipy.sparse as sps
+
+INERTIAL_RHS = "fb"
+
+
+@dataclass(frozen=True)
+class Structure:
+    """Rows and unknowns of one static system, split into equations of motion and constraints.
+
+    ``inertial[i]`` is a row index whose own unknown is ``own[i]``; ``constraint`` are the other
+    rows and ``free`` the unknowns no inertial row owns (as many as constraint rows). ``node`` is
+    the grid node of every unknown; ``copy`` its copy name.
+    """
+
+    inertial: np.ndarray
+    own: np.ndarray
+    constraint: np.ndarray
+    free: np.ndarray
+    node: np.ndarray
+    copy: np.ndarray
+
+    @property
+    def size(self) -> int:
+        return len(self.node)
+
+
+@dataclass(frozen=True)
+class StaticSystem:
+    """K (CSR, float64 or object entries in a dense array for mpmath) with its structure."""
+
+    method: str
+    m: int
+    variant: str | None
+    sizes: tuple[int, int, int]
+    h: Fraction
+    E: Fraction
+    K: object
+    structure: Structure
+
+
+def _index(vector, sizes) -> int:
+    return sum(c * s for c, s in zip(vector[:3], sizes)) + vector[3]
+
+
+def layout_structure(layout, node: np.ndarray, sizes: tuple[int, int, int]) -> Structure:
+    """Index arrays of :class:`Structure` from a layout's row blocks and copies (module docstring)."""
+    offsets, start = {}, 0
+    for c in layout.copies:
+        first, last = _index(c.first.vector(), sizes), _index(c.last.vector(), sizes)
+        offsets[c.name] = (start, first)
+        start += last - first + 1
+    if start != len(node):
+        raise AssertionError(f"{layout.key}: the copies hold {start} unknowns, the kernel {len(node)}")
+    copy = np.empty(len(node), dtype=object)
+    for c in layout.copies:
+        s, first = offsets[c.name]
+        copy[s:s + _index(c.last.vector(), sizes) - first + 1] = c.name
+    inertial, own, constraint, row = [], [], [], 0
+    for block in layout.rows:
+        first, last = _index(block.first.vector(), sizes), _index(block.last.vector(), sizes)
+        count = max(0, last - first + 1)
+        rows = np.arange(row, row + count)
+        if block.rhs == INERTIAL_RHS:
+            if len(block.terms) != 1:
+                raise AssertionError(f"{layout.key}: the equation of motion {block.title!r} has several terms")
+            s, copy_first = offsets[block.terms[0].copy]
+            inertial.append(rows)
+            own.append(s + np.arange(first, first + count) - copy_first)
+        else:
+            constraint.append(rows)
+        row += count
+    if row != len(node):
+        raise AssertionError(f"{layout.key}: {row} rows for {len(node)} unknowns")
+    inertial, own = np.concatenate(inertial), np.concatenate(own)
+    if len(np.unique(own)) != len(own):
+        raise AssertionError(f"{layout.key}: two equations of motion move the same unknown")
+    free = np.setdiff1d(np.arange(len(node)), own)
+    constraint = np.concatenate(constraint) if constraint else np.zeros(0, dtype=int)
+    return Structure(inertial, own, constraint, free, np.asarray(node), copy)
+
+
+def coupled_system(method: str, m: int, variant: str | None, sizes: tuple[int, int, int], h: Fraction,
+                   E: Fraction = Fraction(1), bc: str = "dirichlet", arithmetic: str = "float64") -> StaticSystem:
+    """The static rows of FDM, MDCM, MSCM or VHCM from the generated kernel (no load)."""
+    from pdcouple.kernels import kernel
+    from pdcouple.numeric.assemble import assemble
+    from pdcouple.symbolic.layouts import build_layout
+    mod = kernel(method, bc, m, variant or "text")
+    n = sum(sizes)
+    system = assemble(mod, *sizes, h, E, [0] * (n + 1) if arithmetic != "float64" else np.zeros(n + 1),
+                      arithmetic=arithmetic)
+    layout = build_layout(method, bc, m, variant or "text")
+    structure = layout_structure(layout, mod.copy_nodes(*sizes), sizes)
+    K = system.sparse() if arithmetic == "float64" else _dense_object(system)
+    return StaticSystem(method, m, variant, sizes, Fraction(h), Fraction(E), K, structure)
+
+
+def _dense_object(system) -> np.ndarray:
+    """The banded object-dtype matrix of an mpmath system as a dense object array (small windows)."""
+    size, up = system.size, system.upper
+    zero = system.ab[0, 0] * 0
+    A = np.empty((size, size), dtype=object)
+    A[:] = zero
+    for d in range(system.ab.shape[0]):
+        off = up - d
+        for j in range(max(0, off), min(size, size + off)):
+            i = j - off
+            if 0 <= i < size:
+                A[i, j] = system.ab[d, j]
+    return A
+
+
+def fully_nonlocal(m: int, n: int, h: Fraction, E: Fraction = Fraction(1), bc: str = "dirichlet") -> StaticSystem:
+    """The model "PD" (extensions §4): a PD row at k = 1..n−1 with q_k = min(k, n − k, m), κ = 2E/(q_k h)²,
+    and the FDM's boundary rows at 0 and n (Dirichlet; Dirichlet or the Neumann row of eq. 39 at ℓ)."""
+    from pdcouple.symbolic.stencils import one_sided_first, pd_trapezoid
+    rows, cols, vals = [0], [0], [1.0]
+    scale = float(E) / float(h) ** 2
+    weights = {q: [float(w) for w in pd_trapezoid(q).weights] for q in range(1, m + 1)}
+    for k in range(1, n):
+        q = min(k, n - k, m)
+        rows += [k] * (2 * q + 1)
+        cols += list(range(k - q, k + q + 1))
+        vals += [-scale * w for w in weights[q]]
+    if bc == "mixed":
+        stencil = one_sided_first("backward")
+        rows += [n] * len(stencil.offsets)
+        cols += [n + o for o in stencil.offsets]
+        vals += [float(E) / float(h) * float(w) for w in stencil.weights]
+    else:
+        rows, cols, vals = rows + [n], cols + [n], vals + [1.0]
+    K = sps.csr_matrix((vals, (rows, cols)), shape=(n + 1, n + 1))
+    inertial = np.arange(1, n)
+    structure = Structure(inertial, inertial.copy(), np.array([0, n]), np.array([0, n]), np.arange(n + 1),
+                          np.full(n + 1, "G", dtype=object))
+    return StaticSystem("PD", m, None, (n, 0, 0), Fraction(h), Fraction(E), K, structure)
