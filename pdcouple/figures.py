@@ -232,49 +232,52 @@ def _suptitle(fig, name, s, values):
     return len(lines)
 
 
+def _layout_delta_grid(fig, s, ctx, values, titles: int) -> list:
+    """fig11–13: two columns (δ- and m-convergence) of (BC, method) rows, one legend under each column."""
+    rows = len(s.problems) * len(s.methods)
+    legend_rows = max(len(s.deltas), len(s.ms)) // 2 + 2
+    row_height = ROW_HEIGHT if rows <= 3 else TALL_ROW
+    fig.set_size_inches(st.WIDTH, rows * row_height + legend_rows * LEGEND_ROW + titles * HEADER)
+    columns = [list(sub.subplots(rows, 1, squeeze=False)[:, 0]) for sub in fig.subfigures(1, 2, wspace=0.0)]
+    _delta_grid(columns, s, ctx, values)
+    headers = (rf"$\delta$-convergence, $m = {s.fixed_m}$",
+               rf"$m$-convergence, $\delta = {st.rational_tex(s.fixed_delta)}$")
+    for sub, column, title in zip(fig.subfigs, columns, headers):
+        _legend_below(sub, *_dedupe(column), ncols=2, title=title)
+    return [ax for column in columns for ax in column]
+
+
+def _layout_panels(fig, name, s, ctx, values, titles: int) -> list:
+    """fig14: rows methods × columns BCs; fig3, fig10, fig15: one panel per BC, stacked. One legend below."""
+    if name == "fig14":
+        axes = fig.subplots(len(s.kappa_methods), len(s.problems), squeeze=False)
+        (handles, labels), ncols = _fig14(axes, s, ctx, values)
+        row_height = ROW_HEIGHT + 0.15
+    else:
+        axes = fig.subplots(len(s.problems), 1, squeeze=False)
+        panels = {"fig3": _fig3, "fig10": _fig10, "fig15": _fig15}[name]
+        (handles, labels), ncols = panels(axes[:, 0], s, ctx, values)
+        row_height = ROW_HEIGHT + 0.3
+    legend_rows = -(-len(labels) // ncols)
+    fig.set_size_inches(st.WIDTH, axes.shape[0] * row_height + legend_rows * LEGEND_ROW + 0.2 + titles * HEADER)
+    _legend_below(fig, handles, labels, ncols=ncols)
+    return list(axes.flat)
+
+
 def draw(name: str, scene, ctx, values: dict):
     """The matplotlib Figure of figure ``name`` (not saved); ``ctx`` names the products in ``values``."""
     from matplotlib.figure import Figure as MplFigure  # no pyplot: no global backend or figure state
-    s = scene
     if name not in FIGURES:
         raise KeyError(name)
     with st.rc():
         fig = MplFigure(layout="constrained")
         fig.get_layout_engine().set(h_pad=0.02, w_pad=0.02, hspace=0.03, wspace=0.03)
-        titles = _suptitle(fig, name, s, values)
+        titles = _suptitle(fig, name, scene, values)
         if name in ("fig11", "fig12", "fig13"):
-            rows = len(s.problems) * len(s.methods)
-            legend_rows = max(len(s.deltas), len(s.ms)) // 2 + 2
-            row_height = ROW_HEIGHT if rows <= 3 else TALL_ROW
-            fig.set_size_inches(st.WIDTH, rows * row_height + legend_rows * LEGEND_ROW + titles * HEADER)
-            for sub in fig.subfigures(1, 2, wspace=0.0):
-                sub.subplots(rows, 1, squeeze=False)
-            columns = [sub.axes for sub in fig.subfigs]
-            _delta_grid(columns, s, b=ctx, values=values)
-            headers = (rf"$\delta$-convergence, $m = {s.fixed_m}$",
-                       rf"$m$-convergence, $\delta = {st.rational_tex(s.fixed_delta)}$")
-            for sub, column, title in zip(fig.subfigs, columns, headers):
-                handles, labels = _dedupe(column)
-                _legend_below(sub, handles, labels, ncols=2, title=title)
-            all_axes = [ax for column in columns for ax in column]
+            axes = _layout_delta_grid(fig, scene, ctx, values, titles)
         else:
-            if name == "fig14":
-                grid = (len(s.kappa_methods), len(s.problems))
-            else:
-                grid = (len(s.problems), 1)
-            axes = fig.subplots(*grid, squeeze=False)
-            draw_panels = {"fig3": _fig3, "fig10": _fig10, "fig15": _fig15}
-            if name == "fig14":
-                (handles, labels), ncols = _fig14(axes, s, ctx, values)
-                row_height = ROW_HEIGHT + 0.15
-            else:
-                (handles, labels), ncols = draw_panels[name](axes[:, 0], s, ctx, values)
-                row_height = ROW_HEIGHT + 0.3
-            legend_rows = -(-len(labels) // ncols)
-            fig.set_size_inches(st.WIDTH, grid[0] * row_height + legend_rows * LEGEND_ROW + 0.2 + titles * HEADER)
-            _legend_below(fig, handles, labels, ncols=ncols)
-            all_axes = list(axes.flat)
-        for ax in all_axes:
+            axes = _layout_panels(fig, name, scene, ctx, values, titles)
+        for ax in axes:
             st.finish_axes(ax)
     return fig
 

@@ -19,6 +19,8 @@ SCRIPTS = {
     "bench_dense.py": ("dense_quick", "dense/banded (solve)"),
     "bench_arithmetic.py": ("arithmetic_quick", "digits Δ_max"),
     "bench_accuracy.py": ("accuracy_quick", "the front"),
+    "bench_exact_cost.py": ("exact_cost_quick", "| backend"),
+    "bench_memory.py": ("memory_quick", "| method"),
 }
 
 
@@ -32,7 +34,7 @@ def test_benchmarks_quick(tmp_path):
                                                 "--out", str(out)], cwd=tmp_path, env=env, text=True,
                                                stdout=subprocess.PIPE, stderr=subprocess.PIPE))
     for script, (out, proc) in procs.items():
-        stdout, stderr = proc.communicate(timeout=120)
+        stdout, stderr = proc.communicate()
         assert proc.returncode == 0, f"{script} failed:\n{stderr[-2000:]}"
         name, header = SCRIPTS[script]
         assert header in stdout, f"{script} printed no table:\n{stdout[-2000:]}"

@@ -9,28 +9,10 @@ import os
 import stat
 
 from pdcouple.cli import main
-
-SCENE = """
-[bar]
-length = "3"
-[load]
-solution = "x**4"
-[boundary]
-right = "neumann"
-[nonlocal]
-a = "1"
-b = "2"
-delta = ["1/8", "1/16"]
-m = {m}
-[output]
-want = {want}
-"""
-
+from scene_helpers import scene_text, write_scene
 
 def _scene(tmp_path, want, m="2"):
-    path = tmp_path / "s.toml"
-    path.write_text(SCENE.format(want=json.dumps(want), m=m))
-    return path
+    return write_scene(tmp_path, scene_text(nonlocal__m=m, output__want=json.dumps(want)), "s.toml")
 
 
 def test_delta_output_keeps_the_horizon_and_puts_the_profile_beside_the_grid(tmp_path, capsys):

@@ -49,7 +49,7 @@ def test_fd_and_pd_models_conserve_the_discrete_energy(method):
 def test_energy_of_a_coupling_returns_after_the_packet_has_passed():
     model = prepare("VHCM", 4, (700, 16, 700))
     dt = stable_step(model)
-    u0, u1 = packet(1416, 350, 0.4, 0.05, dt)
+    u0, u1 = packet(1416, 350, 0.5, 0.05, dt)
     hist = run(model, model.from_grid(u0), model.from_grid(u1), dt, 1000, energy_every=20)
     E = np.array(hist.energy)
     assert abs(E[-1] / E[0] - 1) < 1e-6

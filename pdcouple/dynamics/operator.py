@@ -29,7 +29,7 @@ import scipy.sparse.linalg as spla
 
 from .structure import StaticSystem
 
-DENSE_MAX = 2500
+DENSE_MAX = 800
 
 
 @dataclass

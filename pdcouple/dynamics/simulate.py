@@ -30,7 +30,7 @@ import scipy.sparse as sps
 
 from pdcouple.symbolic.errors import InputError
 
-from .operator import Reduced, Spectrum, reduce, spectrum
+from .operator import DENSE_MAX, Reduced, Spectrum, reduce, spectrum
 from .structure import coupled_system, fully_nonlocal
 
 SAFETY = 0.9
@@ -88,9 +88,10 @@ def prepare(method: str, m: int, sizes: tuple[int, int, int], *, variant: str | 
     system = _static(method, m, variant, sizes, h, E)
     reduced = reduce(system, float(rho))
     probe_reduced = None
-    if probe and reduced.size > 2500 and method not in ("FDM", "PD"):
+    if probe and reduced.size > DENSE_MAX:
         pad = 3 * m + 24
-        probe_reduced = reduce(_static(method, m, variant, (pad, sizes[1], pad), h, E), float(rho))
+        small = (2 * pad + 40, 0, 0) if method in ("FDM", "PD") else (pad, sizes[1], pad)
+        probe_reduced = reduce(_static(method, m, variant, small, h, E), float(rho))
     spec = spectrum(reduced, probe_reduced)
     if not spec.real_nonnegative:
         text = (f"{method}{' ' + variant if variant else ''} with m = {m}: the reduced operator has eigenvalues "
