@@ -99,7 +99,7 @@ def scale_y(ax, symbol: str) -> None:
         ax.set_ylabel(symbol, fontsize=FONT)
         return
     factor = 10.0 ** -power
-    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v * factor:.4g}"))
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v * factor:.4g}".replace("-", "\N{MINUS SIGN}")))
     body = symbol.strip("$")
     ax.set_ylabel(f"$10^{{{-power}}}\\,{body}$", fontsize=FONT)
 

@@ -137,28 +137,43 @@ def check_cost(expr: sp.Expr, argument: str, *, max_degree: int = MAX_DEGREE, de
     return cost
 
 
-def rational_function(expr: sp.Expr, variable=x):
-    """``(numerator, denominator)`` as ``Poly`` over QQ, or None if expr is not such a rational function."""
+def rational_function(expr: sp.Expr, variable=x, rational: bool = True):
+    """``(numerator, denominator)`` as ``Poly`` in ``variable``, or None if expr is not a rational function.
+
+    With ``rational`` (the default) the coefficients must be rational numbers (domain QQ);
+    otherwise any constants are allowed (sympy picks the domain, e.g. QQ<sqrt(2)> or ZZ[pi]).
+    Built by polynomial arithmetic on the tree, without expanding expressions; no cancellation.
+    """
+    if variable not in expr.free_symbols:
+        if rational and not expr.is_Rational:
+            return None
+        return sp.Poly(expr, variable, domain="QQ" if expr.is_Rational else None), sp.Poly(1, variable, domain="QQ")
     if expr == variable:
         return sp.Poly(variable, variable, domain="QQ"), sp.Poly(1, variable, domain="QQ")
-    if expr.is_Rational:
-        return sp.Poly(expr, variable, domain="QQ"), sp.Poly(1, variable, domain="QQ")
     if expr.is_Add or expr.is_Mul:
-        parts = [rational_function(a, variable) for a in expr.args]
+        parts = [rational_function(a, variable, rational) for a in expr.args]
         if any(p is None for p in parts):
             return None
         num, den = parts[0]
         for n, d in parts[1:]:
             if expr.is_Add:
-                num, den = (num * d + n * den, den * d) if d != den else (num + n, den)
+                num, den = (num + n, den) if d == den else (num * d + n * den, den * d)
             else:
                 num, den = num * n, den * d
         return num, den
     if expr.is_Pow and expr.exp.is_Integer:
-        base = rational_function(expr.base, variable)
+        base = rational_function(expr.base, variable, rational)
         if base is None:
             return None
         n = int(expr.exp)
         num, den = base if n >= 0 else base[::-1]
         return num ** abs(n), den ** abs(n)
     return None
+
+
+def polynomial(expr: sp.Expr, variable=x):
+    """``expr`` as a ``Poly`` in ``variable`` (any constant coefficients), or None if it is not a polynomial."""
+    pair = rational_function(expr, variable, rational=False)
+    if pair is None or not pair[1].is_ground:
+        return None
+    return pair[0] * (1 / pair[1].LC())

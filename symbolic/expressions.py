@@ -31,17 +31,20 @@ MAX_DEPTH = 60
 MAX_EXPONENT = 64
 MAX_DIGITS = 400
 
-_TOKEN = re.compile(r"\s*(?:(?P<num>(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?)|(?P<name>[A-Za-z_]\w*)|(?P<op>\*\*|[-+*/^(),]))")
+_SPACES = " \t\n\r\f\v"
+# re.ASCII: \d and \w must not match other scripts' digits ("x**٤" is not x**4).
+_TOKEN = re.compile(r"\s*(?:(?P<num>(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?)|(?P<name>[A-Za-z_]\w*)|(?P<op>\*\*|[-+*/^(),]))",
+                    re.ASCII)
 
 
 def _tokens(text: str, argument: str) -> list[tuple[str, str]]:
     out, pos = [], 0
     while pos < len(text):
-        if text[pos:].strip() == "":
+        if text[pos:].strip(_SPACES) == "":
             break
         match = _TOKEN.match(text, pos)
         if match is None:
-            raise InputError(argument, f"unexpected character {text[pos:].lstrip()[:1]!r} in {text!r}; "
+            raise InputError(argument, f"unexpected character {text[pos:].lstrip(_SPACES)[:1]!r} in {text!r}; "
                              "use numbers, x, + - * / ** ( ) and the functions " + ", ".join(sorted(FUNCTIONS)))
         kind = match.lastgroup
         out.append((kind, match.group(kind)))

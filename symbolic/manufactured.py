@@ -3,7 +3,13 @@
 The Dirichlet data u(0) and u(ℓ) are taken from u. :class:`Manufactured` hands the numeric layer
 plain callables: numpy (float64), mpmath (any precision, irrational constants such as √3 evaluated
 at that precision) and exact rational evaluation for rational functions with rational
-coefficients (Horner's rule on Fractions). Main entry point: :func:`manufactured`.
+coefficients (Horner's rule on Fractions). Polynomials are differentiated as ``sympy.Poly``.
+
+:func:`manufactured` refuses, before anything is expanded, what cannot be computed: degree and
+size bombs (:func:`symbolic.cost.check_cost`) and, given the bar length, data that are not
+finite, real and continuous with u' and u'' on the closed bar [0, ℓ], or (float64) whose u,
+E u' or f_b exceed 1e300 there (:func:`symbolic.regularity.check_data`). Main entry point:
+:func:`manufactured`.
 """
 from __future__ import annotations
 
@@ -13,8 +19,10 @@ from functools import cached_property
 
 import sympy as sp
 
+from .cost import MAX_DERIVATIVE_NODES, MAX_VMAX_DEGREE, check_cost, polynomial, rational_function
 from .errors import InputError
 from .expressions import parse_expression, x
+from .regularity import check_data, check_magnitude
 
 
 def _fraction(value: sp.Rational) -> Fraction:
@@ -37,13 +45,19 @@ class Manufactured:
     E: sp.Rational
 
     @cached_property
+    def _poly(self):
+        return polynomial(self.u)
+
+    @cached_property
     def du(self) -> sp.Expr:
-        return sp.diff(self.u, x)
+        return self._poly.diff(x).as_expr() if self._poly is not None else sp.diff(self.u, x)
 
     @cached_property
     def fb(self) -> sp.Expr:
-        """Body force f_b = -E u'' (eq. 1)."""
-        return sp.expand(-self.E * sp.diff(self.u, x, 2)) if self.u.is_polynomial(x) else -self.E * sp.diff(self.u, x, 2)
+        """Body force f_b = -E u'' (eq. 1), expanded for a polynomial u."""
+        if self._poly is not None:
+            return (-self.E * self._poly.diff((x, 2))).as_expr()
+        return -self.E * sp.diff(self.u, x, 2)
 
     def traction(self, length) -> sp.Expr:
         """g = E u'(ℓ) (eq. 3)."""
@@ -54,7 +68,14 @@ class Manufactured:
         return self.u.is_polynomial(x)
 
     def degree(self) -> int | None:
-        return sp.degree(self.u, x) if self.is_polynomial else None
+        return self._poly.degree() if self._poly is not None else None
+
+    @property
+    def has_modeling_error(self) -> bool:
+        """Whether v_max has a closed form (:mod:`symbolic.modeling_error`): a polynomial u with
+        rational coefficients of degree at most :data:`symbolic.cost.MAX_VMAX_DEGREE`."""
+        p = self._poly
+        return p is not None and p.domain in (sp.ZZ, sp.QQ) and p.degree() <= MAX_VMAX_DEGREE
 
     def numpy(self, expr: sp.Expr):
         """A float64 vectorised callable of x."""
@@ -67,12 +88,11 @@ class Manufactured:
 
     def exact(self, expr: sp.Expr, argument: str = "--arithmetic"):
         """Exact evaluation at rational points, for rational functions with rational coefficients."""
-        num, den = sp.fraction(sp.together(expr))
-        try:
-            pn, pd = sp.Poly(num, x, domain="QQ"), sp.Poly(den, x, domain="QQ")
-        except (sp.PolificationFailed, sp.PolynomialError, sp.CoercionFailed, sp.GeneratorsNeeded, sp.DomainError):
+        pair = rational_function(expr)
+        if pair is None:
             raise InputError(argument, f"exact arithmetic needs a solution whose derivatives are rational functions "
-                                       f"with rational coefficients; {self.text!r} is not (use mpmath:50)") from None
+                                       f"with rational coefficients; {self.text!r} is not (use mpmath:50)")
+        pn, pd = pair
         fn, fd = _horner([_fraction(c) for c in pn.all_coeffs()]), _horner([_fraction(c) for c in pd.all_coeffs()])
 
         def evaluate(t):
@@ -86,6 +106,20 @@ class Manufactured:
         return expr.subs(x, sp.Rational(at))
 
 
-def manufactured(text: str, E=1, argument: str = "--solution") -> Manufactured:
+def manufactured(text: str, E=1, argument: str = "--solution", length=None, arithmetic: str | None = None) -> Manufactured:
+    """Parse u, refuse degree/size bombs and, with ``length``, data that are not regular on [0, ℓ].
+
+    ``arithmetic`` ('float64', 'exact', 'mpmath') adds the float64 magnitude bound when it is
+    'float64'. Without ``length`` only the cost is checked (the bar is not known yet).
+    """
     E = sp.Rational(Fraction(E).numerator, Fraction(E).denominator)
-    return Manufactured(text, parse_expression(text, argument), E)
+    man = Manufactured(text, parse_expression(text, argument), E)
+    cost = check_cost(man.u, argument)
+    if length is not None:
+        check_data(man.u, length, argument=argument, derivatives=2)
+        if arithmetic == "float64":
+            # The unexpanded derivatives give tighter interval bounds than the expanded f_b.
+            small = man.is_polynomial and cost.nodes[2] <= MAX_DERIVATIVE_NODES
+            du, fb = (sp.diff(man.u, x), -E * sp.diff(man.u, x, 2)) if small else (man.du, man.fb)
+            check_magnitude({"u": man.u, "E u'": E * du, "f_b": fb}, length, argument)
+    return man

@@ -22,6 +22,7 @@ from fractions import Fraction
 
 import sympy as sp
 
+from .cost import MAX_VMAX_DEGREE, check_cost, polynomial
 from .errors import InputError
 from .expressions import delta, parse_expression, x
 from .numbers import fraction_str, parse_rational
@@ -299,13 +300,17 @@ class ModelingError:
 
 
 def parse_solution(solution, argument: str = "--solution") -> sp.Expr:
-    """A polynomial in x with rational coefficients (a string is parsed safely)."""
+    """A polynomial in x with rational coefficients (a string is parsed safely), of degree at most
+    :data:`symbolic.cost.MAX_VMAX_DEGREE` (checked on the tree before anything is expanded)."""
     u = parse_expression(solution, argument) if isinstance(solution, str) else sp.sympify(solution)
     if not u.free_symbols <= {x} or not u.is_polynomial(x):
         raise InputError(argument, f"must be a polynomial in x, got {u}")
-    if sp.Poly(u, x).domain not in (sp.ZZ, sp.QQ):
+    check_cost(u, argument, max_degree=MAX_VMAX_DEGREE, derivatives=0,
+               purpose="for the closed-form modeling error v_max")
+    poly = polynomial(u)
+    if poly is None or poly.domain not in (sp.ZZ, sp.QQ):
         raise InputError(argument, f"coefficients must be exact rationals, got {u}")
-    return sp.expand(u)
+    return poly.as_expr()
 
 
 def _geometry(length, a, b, delta_value, bc, E):

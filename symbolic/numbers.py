@@ -12,7 +12,9 @@ from fractions import Fraction
 
 from .errors import InputError
 
-_RATIONAL = re.compile(r"^\s*([+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?)\s*(?:/\s*(\d+(?:\.\d*)?|\.\d+)\s*)?$")
+# re.ASCII: only the digits 0-9 are digits (Python's int() would read "٤" as 4).
+_RATIONAL = re.compile(r"^\s*([+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?)\s*(?:/\s*(\d+(?:\.\d*)?|\.\d+)\s*)?$",
+                       re.ASCII)
 
 
 def parse_rational(text, argument: str) -> Fraction:
@@ -50,7 +52,7 @@ def parse_int(text, argument: str, minimum: int = 1, maximum: int | None = None)
         raise InputError(argument, f"must be an integer, got {text!r}")
     if isinstance(text, int):
         value = text
-    elif isinstance(text, str) and re.fullmatch(r"\s*[+-]?\d{1,9}\s*", text):
+    elif isinstance(text, str) and re.fullmatch(r"\s*[+-]?\d{1,9}\s*", text, re.ASCII):
         value = int(text)
     else:
         raise InputError(argument, f"must be an integer, got {text!r}")

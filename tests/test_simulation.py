@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from pdcouple.dynamics.packets import experiment, packet
+from pdcouple.dynamics.packets import experiment, packet, predicted
 from pdcouple.dynamics.simulate import initial_from_expressions, prepare, run, stable_step
 from pdcouple.symbolic.errors import InputError
 
@@ -22,15 +22,19 @@ def test_packet_energy_budget_equals_spectrally_weighted_R_and_T(method, variant
 
 
 def test_narrowband_packet_sees_R_at_its_centre_where_R_is_smooth():
-    e = experiment("MDCM", 2, 8, math.pi / 8, 0.006).record()
-    assert e["R_spread"] < 0.2 * e["R_theta0"]
+    # MDCM, m = 2, W = 8h around θ₀ = 0.3: R(θ) is smooth there (no zero of the Fabry–Perot pattern)
+    e = experiment("MDCM", 2, 8, 0.3, 0.01).record()
     assert abs(e["E_reflected"] / e["R_mean"] - 1) < 1e-4
-    assert abs(e["E_reflected"] / e["R_theta0"] - 1) < 0.03
+    assert abs(e["E_reflected"] / e["R_theta0"] - 1) < 0.02
+    # the gap to R(θ₀) is the packet's width: it shrinks like σ²
+    gaps = [abs(predicted("MDCM", 2, 8, 0.3, s, e["dt"])["R_mean"] / e["R_theta0"] - 1) for s in (0.02, 0.01, 0.005)]
+    assert all(3 < a / b < 5 for a, b in zip(gaps, gaps[1:]))
 
 
 def test_broadband_packet_differs_from_R_at_its_centre():
-    e = experiment("MDCM", 2, 8, math.pi / 8, 0.04).record()
-    assert abs(e["E_reflected"] / e["R_theta0"] - 1) > 0.3
+    # VHCM, m = 4, W = 16h: R(θ) has a zero near θ = 0.33, so R(θ₀ = 0.3) says little about the packet
+    e = experiment("VHCM", 4, 16, 0.3, 0.02).record()
+    assert e["E_reflected"] / e["R_theta0"] - 1 > 0.5
     assert abs(e["E_reflected"] / e["R_mean"] - 1) < 1e-4
 
 

@@ -15,8 +15,10 @@ Central differences x^{n+1} = 2x^n − x^{n−1} − (Δt²/ρ) A x^n are stable
 A/ρ is real, non-negative and λ Δt² ≤ 4; the step is a safety factor times 2/√λ_max. A/ρ of a
 coupling is not symmetric, so its eigenvalues may leave the real axis: :func:`spectrum` computes
 them all (dense) for small operators; for large ones, the modes that can leave the bulk band are
-localized at the interfaces, so it computes them on a *probe* bar with the same patch and short
-finite-difference regions, and λ_max of the whole operator by ARPACK. Main entry points:
+localized at the interfaces (and, for the PD model, at the ends), so it computes them on a *probe*
+bar with the same patch and short finite-difference regions; the rest of the spectrum is the bulk
+lattices' band, whose top ω_max² is known in closed form (:mod:`pdcouple.symbolic.dispersion`),
+and ARPACK checks λ_max on the whole operator. Main entry points:
 :func:`reduce`, :class:`Reduced`, :func:`spectrum`.
 """
 from __future__ import annotations
@@ -30,6 +32,7 @@ import scipy.sparse.linalg as spla
 from .structure import StaticSystem
 
 DENSE_MAX = 800
+ARPACK_MAX = 200_000          # above it the clustered top of the band costs more than it tells
 
 
 @dataclass
@@ -125,30 +128,33 @@ def dense_spectrum(reduced: Reduced) -> np.ndarray:
     return np.linalg.eigvals(reduced.matrix().toarray())
 
 
-def spectrum(reduced: Reduced, probe: Reduced | None = None, dense_max: int = DENSE_MAX) -> Spectrum:
-    """All eigenvalues when the operator is small, else the probe's and ARPACK's λ_max (module docstring)."""
+def bulk_bound(method: str, m: int, E: float, rho: float, h: float) -> float:
+    """ρω_max²/… of the lattices filling the bar away from interfaces and ends: 4E/(ρh²) of the FD
+    lattice (present in every method but the PD model), ω_max² of the PD stencil (symbolic.dispersion)."""
+    from pdcouple.symbolic.dispersion import fd, pd
+    top = pd(m).omega_max2 if method == "PD" else fd().omega_max2
+    return float(top) * E / (rho * h * h)
+
+
+def spectrum(reduced: Reduced, probe: Reduced | None = None, bulk: float = 0.0,
+             dense_max: int = DENSE_MAX) -> Spectrum:
+    """All eigenvalues when the operator is small; else λ_max = max(the bulk lattices' ω_max², the
+    probe's eigenvalues, ARPACK's estimate when it converges), the rest from the probe (module docstring)."""
     if reduced.size <= dense_max:
         lam = dense_spectrum(reduced)
         return Spectrum(float(np.abs(lam).max()), float(np.abs(lam.imag).max()), float(lam.real.min()),
                         f"dense, all {len(lam)} eigenvalues")
     local = dense_spectrum(probe) if probe is not None else np.zeros(1)
+    top = np.zeros(1)
     try:
-        top = spla.eigs(spla.LinearOperator(reduced.K_II.shape, matvec=reduced.apply, dtype=float), k=1,
-                        which="LM", tol=1e-6, maxiter=2000, return_eigenvectors=False)
+        if reduced.size <= ARPACK_MAX:
+            top = spla.eigs(spla.LinearOperator(reduced.K_II.shape, matvec=reduced.apply, dtype=float), k=1,
+                            which="LM", tol=1e-8, maxiter=300, return_eigenvectors=False)
     except spla.ArpackNoConvergence as exc:
-        top = exc.eigenvalues if len(exc.eigenvalues) else np.array([_power(reduced)])
-    lam_max = float(max(np.abs(top).max(), np.abs(local).max()))
-    return Spectrum(lam_max, float(max(np.abs(local.imag).max(), np.abs(np.asarray(top).imag).max())),
-                    float(local.real.min()), f"ARPACK λ_max on {reduced.size} unknowns; all eigenvalues "
-                                             f"of a probe bar of {probe.size if probe else 0} unknowns")
-
-
-def _power(reduced: Reduced, iterations: int = 500) -> float:
-    rng = np.random.default_rng(0)
-    x = rng.standard_normal(reduced.size)
-    value = 0.0
-    for _ in range(iterations):
-        y = reduced.apply(x)
-        value = np.linalg.norm(y) / np.linalg.norm(x)
-        x = y / np.linalg.norm(y)
-    return float(value)
+        top = np.asarray(exc.eigenvalues)
+    top = np.concatenate([np.asarray(top, dtype=complex).ravel(), [0]])
+    lam_max = float(max(np.abs(top).max(), np.abs(local).max(), bulk))
+    return Spectrum(lam_max, float(max(np.abs(local.imag).max(), np.abs(top.imag).max())), float(local.real.min()),
+                    f"bulk lattice bound {bulk:.6g}, ARPACK on {reduced.size} unknowns"
+                    f"{'' if reduced.size <= ARPACK_MAX else ' skipped'}, all eigenvalues of a "
+                    f"probe bar of {probe.size if probe else 0} unknowns")

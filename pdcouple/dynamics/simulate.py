@@ -30,7 +30,7 @@ import scipy.sparse as sps
 
 from pdcouple.symbolic.errors import InputError
 
-from .operator import DENSE_MAX, Reduced, Spectrum, reduce, spectrum
+from .operator import DENSE_MAX, Reduced, Spectrum, bulk_bound, reduce, spectrum
 from .structure import coupled_system, fully_nonlocal
 
 SAFETY = 0.9
@@ -92,7 +92,7 @@ def prepare(method: str, m: int, sizes: tuple[int, int, int], *, variant: str | 
         pad = 3 * m + 24
         small = (2 * pad + 40, 0, 0) if method in ("FDM", "PD") else (pad, sizes[1], pad)
         probe_reduced = reduce(_static(method, m, variant, small, h, E), float(rho))
-    spec = spectrum(reduced, probe_reduced)
+    spec = spectrum(reduced, probe_reduced, bulk_bound(method, m, float(E), float(rho), float(h)))
     if not spec.real_nonnegative:
         text = (f"{method}{' ' + variant if variant else ''} with m = {m}: the reduced operator has eigenvalues "
                 f"off the non-negative real axis (max |Im λ| = {spec.max_imag:.3g}, min Re λ = "
