@@ -105,7 +105,8 @@ def measure(expr: sp.Expr, variable=x) -> Cost:
     return Cost(int(degree), int(math.ceil(bits / _LOG2_10)), tuple(int(n) for n in nodes), polynomial)
 
 
-def _short(expr) -> str:
+def short(expr) -> str:
+    """The expression as text, cut to 60 characters for error messages."""
     text = sp.sstr(expr)
     return text if len(text) <= 60 else text[:57] + "..."
 
@@ -122,16 +123,16 @@ def check_cost(expr: sp.Expr, argument: str, *, max_degree: int = MAX_DEGREE, de
     cost = measure(expr)
     where = f" {purpose}" if purpose else ""
     if cost.degree > max_degree:
-        raise InputError(argument, f"{name} = {_short(expr)} has polynomial degree up to {cost.degree} (powers "
+        raise InputError(argument, f"{name} = {short(expr)} has polynomial degree up to {cost.degree} (powers "
                                    f"multiply degrees; functions such as sin(x) count as one variable), which "
                                    f"exceeds {max_degree}{where}; give an expression of degree at most {max_degree}")
     if cost.digits > MAX_COEFFICIENT_DIGITS:
-        raise InputError(argument, f"{name} = {_short(expr)} may need coefficients of up to {cost.digits} digits "
+        raise InputError(argument, f"{name} = {short(expr)} may need coefficients of up to {cost.digits} digits "
                                    f"once expanded, which exceeds {MAX_COEFFICIENT_DIGITS}; use smaller numbers "
                                    "or a lower degree")
     size = cost.nodes[min(max(derivatives, 0), 2)]
     if not cost.polynomial and size > MAX_DERIVATIVE_NODES:
-        raise InputError(argument, f"the derivatives of {name} = {_short(expr)} up to order {derivatives} would have "
+        raise InputError(argument, f"the derivatives of {name} = {short(expr)} up to order {derivatives} would have "
                                    f"about {size} terms, which exceeds {MAX_DERIVATIVE_NODES}; write the expression "
                                    "with fewer factors")
     return cost

@@ -43,7 +43,7 @@ import mpmath
 import sympy as sp
 
 from . import intervals
-from .cost import _short, check_cost, rational_function
+from .cost import check_cost, rational_function, short
 from .errors import InputError
 from .expressions import x
 
@@ -319,7 +319,7 @@ def check_magnitude(exprs: dict, length, argument: str, bound: float = FLOAT64_B
         if at is not None:
             point, size = at
             text = f"about {size}" if size is not None else f"values that cannot be bounded by {bound:g}"
-            raise InputError(argument, f"{label} = {_short(expr)} reaches {text} at {_where(point)}, beyond |·| ≤ {bound:g} for "
+            raise InputError(argument, f"{label} = {short(expr)} reaches {text} at {_where(point)}, beyond |·| ≤ {bound:g} for "
                                        "float64 arithmetic on the bar; use mpmath arithmetic or rescale the data")
 
 

@@ -1,6 +1,6 @@
 """Every refusal is one line on stderr and exit 2, every printed number finite, every Δ with its validity.
 
-Regression tests for the classes of failure of an adversarial pass over the CLI and scenes; each
+Regression tests, one per class of failure of the CLI and scenes; each
 input here broke a promise before (a traceback, a non-finite number, a silent result).
 """
 from __future__ import annotations
