@@ -2,16 +2,18 @@
 
 Every table of that page sits between two markers, ``<!-- begin: NAME -->`` and
 ``<!-- end: NAME -->``; this script recomputes each one and rewrites the text between its markers
-(``--check``: rewrites nothing, exits 1 when a region differs from what the code gives now).
+(``--check``: rewrites nothing, exits 1 when a region differs from what the code gives now or
+its markers are missing).
 
 Regions and what they are computed from:
 
 * ``naive-errors`` — Δ_max (eq. 66) and Δ(x) (eq. 65) of MDCM, MSCM and VHCM, both BCs, m = 8,
   δ = 1/64 … 1/2048 on the bar of section 6.2, by ``pdcouple.solve`` with ``delta_method="naive"``
-  and ``"stable"``, against an ``arithmetic="mpmath:40"`` reference (the same elimination in 40
-  digits, exact data; its FDM reference is shared between the three methods through
-  ``pdcouple.pipeline.run(..., reference)``). The reference's own error is about
-  10⁻⁴⁰ · cond₂ ≤ 3·10⁻²⁵ of |u|, below 10⁻¹⁷ of Δ_max in every row.
+  and ``"stable"``, against an ``arithmetic="mpmath:50"`` reference (the elimination of
+  ``pdcouple.numeric.solve`` in 50 digits on exact data; its FDM reference is shared between the
+  three methods through ``pdcouple.pipeline.run(..., reference)``). The reference's own error is
+  at most about 10⁻⁵⁰ · cond₂ · max|u| (cond₂ ≤ 2.7·10¹⁵, max|u| ≤ 81 here), below 10⁻²⁶ of
+  Δ_max in every row.
 * ``refinement-steps`` — the steps of the stable path (``Solved.refinement``) at 10⁵, 10⁶ and
   10⁷ unknowns (MSCM, m = 8, mixed BC, u = x⁴).
 * ``conditioning-m2``, ``conditioning-m8`` — 2-norm condition numbers of the assembled matrices
@@ -22,7 +24,7 @@ Regions and what they are computed from:
   stable one); rerun those commands first to measure again.
 
 Usage (from the repository root): ``python benchmarks/docs_numbers.py [--check] [--only NAME ...]``.
-The whole run takes about three minutes on the project machine (2 cores), most of it the
+The whole run takes 2–3 minutes on the project machine (2 cores), most of it the
 mpmath references at δ = 1/1024 and 1/2048; the 10⁷-unknown case needs about 4 GB.
 """
 from __future__ import annotations
@@ -44,7 +46,7 @@ RESULTS = ROOT / "benchmarks" / "results"
 COMMAND = "python benchmarks/docs_numbers.py"
 QUARTIC = {"mixed": "x**4", "dirichlet": "16/81*x**2*(3-x)**2"}
 BAR = dict(length=3, a=1, b=2)
-REFERENCE = "mpmath:40"
+REFERENCE = "mpmath:50"
 NAIVE_DELTAS = (Fraction(1, 64), Fraction(1, 256), Fraction(1, 1024), Fraction(1, 2048))
 COND_DELTAS = tuple(Fraction(1, 2 ** k) for k in range(3, 8))
 COND_ROWS = (("FDM", None, "FDM"), ("MDCM", None, "MDCM"), ("MSCM", "text", "MSCM (text)"),
@@ -88,7 +90,7 @@ def _exact(method, bc, delta, m, references: dict):
 def _errors(solved, exact) -> tuple[float, float]:
     """(|Δ_max − exact| / |exact|, max_k |Δ_k − Δ_k^exact| / |exact Δ_max|), differences in mpmath."""
     import mpmath
-    with mpmath.workdps(40):
+    with mpmath.workdps(50):
         ref = mpmath.mpf(exact.delta_max)
         rel = abs(mpmath.mpf(float(solved.delta_max)) - ref) / abs(ref)
         pointwise = max(abs(mpmath.mpf(float(d)) - e) for d, e in zip(solved.delta, exact.delta)) / abs(ref)
@@ -214,7 +216,7 @@ def cost() -> str:
     for label, data, column in lines:
         cells = [f"{data[n][column]:.2g} s" if data[n][column] < 10 else f"{data[n][column]:.3g} s" for n in sizes]
         if column == "total_s":
-            cells[-1] += f" ({data[sizes[-1]]['peak_rss_mb'] / 1024:.1f} GB peak RSS)"
+            cells[-1] += f" ({data[sizes[-1]]['peak_rss_mb']:,.0f} MB peak RSS)"
         rows.append([label] + cells)
     heads = ["path"] + [f"N = {POWERS[n]}" for n in sizes]
     return (table(heads, rows) + f"\n\nData: `{naive_cmd}` (naive) and `{stable_cmd}` (stable), best of 3.")
@@ -243,7 +245,7 @@ def main(argv=None) -> int:
     missing = [n for n in names if not region(n).search(text)]
     if missing:
         print(f"docs_numbers: error: {args.doc}: no markers for {', '.join(missing)}", file=sys.stderr)
-        return 2
+        return 1 if args.check else 2
     stale, start = [], time.perf_counter()
     for name in names:
         body = block(SECTIONS[name]())

@@ -1,4 +1,4 @@
-"""The ``pdcouple`` command line: solve, run, codegen, vmax, taylor.
+"""The ``pdcouple`` command line: solve, run, codegen, vmax, taylor, dispersion, reflect.
 
 Bad input ends with one line ``pdcouple: error: ARGUMENT: RULE`` on stderr and exit status 2;
 errors raised by the core name a model field and are worded here as the flag
@@ -57,6 +57,10 @@ def _parser() -> argparse.ArgumentParser:
     add_codegen_arguments(sub.add_parser("codegen", help="write, check or show the generated assembly modules"))
     add_vmax_arguments(sub.add_parser("vmax", help="closed-form modeling error v(x), v_max, x_max (section 3.2)"))
     add_taylor_arguments(sub.add_parser("taylor", help="Taylor expansion of an operator or stencil"))
+    from .dynamics.cli import add_dispersion_arguments, add_reflect_arguments
+    add_dispersion_arguments(sub.add_parser("dispersion", help="dispersion relations ω(θ), ω_max and the explicit "
+                                                               "time-step limit"))
+    add_reflect_arguments(sub.add_parser("reflect", help="reflection and transmission of a lattice wave at a patch"))
     return parser
 
 
@@ -82,6 +86,9 @@ def _command(args) -> int:
         result = check_finite(run_vmax(vars(args)))
         print(json.dumps(result, allow_nan=False) if args.json else "\n".join(f"{k}: {v}" for k, v in result.items()))
         return 0
+    if args.command in ("dispersion", "reflect"):
+        from .dynamics import cli as dynamics
+        return dynamics.run_dispersion(args) if args.command == "dispersion" else dynamics.run_reflect(args)
     from .symbolic_cli import taylor_report
     report = taylor_report(vars(args))
     print(json.dumps(report) if args.json else report["text"])

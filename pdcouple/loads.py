@@ -22,16 +22,17 @@ from .model import Problem, SolverOptions
 
 
 @lru_cache(maxsize=64)
-def manufactured_solution(solution: str, E: Fraction):
+def manufactured_solution(solution: str, E: Fraction, length: Fraction | None = None, arithmetic: str | None = None):
     """The parsed manufactured solution with f_b and g (symbolic.manufactured), cached.
 
-    Failures inside sympy on extreme literals (e.g. ``1e99999``: Python's limit on integer string
-    conversion) and complex-valued solutions (``sqrt(-1)*x``) become one InputError.
+    With the bar length, u, u′ and u″ must be finite, real and continuous on the closed bar
+    [0, ℓ] (symbolic.regularity; in float64 also within the float64 range). Failures inside sympy
+    on extreme literals (e.g. ``1e99999``) and complex-valued solutions become one InputError.
     """
     from pdcouple.symbolic.manufactured import manufactured
     import sympy
     try:
-        man = manufactured(solution, E, "solution")
+        man = manufactured(solution, E, "solution", length=length, arithmetic=arithmetic)
         complex_valued = man.u.has(sympy.I)
     except InputError:
         raise
@@ -93,7 +94,7 @@ def _finite(problem: Problem, options: SolverOptions, data: NodalData) -> NodalD
 
 
 def _evaluate(problem: Problem, h: Fraction, n: int, options: SolverOptions) -> NodalData:
-    man = manufactured_solution(problem.solution, problem.E)
+    man = manufactured_solution(problem.solution, problem.E, problem.length, options.arithmetic)
     E, length = problem.E, problem.length
     if options.arithmetic == "float64":
         xs = np.arange(n + 1) * float(h)

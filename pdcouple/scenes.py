@@ -105,7 +105,7 @@ class Scene:
     def polynomial(self, problem: model.Problem) -> bool:
         """Whether v_max has a closed form (section 3.2): a polynomial manufactured solution."""
         from .loads import manufactured_solution
-        return manufactured_solution(problem.solution, problem.E).is_polynomial
+        return manufactured_solution(problem.solution, problem.E).has_modeling_error
 
 
 def _show(value) -> str:
@@ -235,7 +235,7 @@ def _solutions(check: _Checker, load: dict, problems_bc: list[str], E: Fraction,
     from .loads import manufactured_solution
     for bc, text in texts.items():
         try:
-            manufactured_solution(text, E)
+            manufactured_solution(text, E, length)
         except InputError as exc:
             check.fail("load", "solution" if has_solution else "body_force", text, exc.rule)
     return list(texts.items())
@@ -245,8 +245,10 @@ def _integrate(check: _Checker, force: str, bc: str, load: dict, E: Fraction, le
     """u with -E u'' = f_b (eq. 1), u(0) = left_value and E u'(ℓ) = traction (eq. 3) or u(ℓ) = right_value."""
     import sympy as sp
     from pdcouple.symbolic.expressions import parse_expression, x
+    from pdcouple.symbolic.regularity import check_data
     try:
         f = parse_expression(force, "body_force")
+        check_data(f, sp.Rational(str(length)), argument="body_force", derivatives=0, name="f_b")
     except InputError as exc:
         check.fail("load", "body_force", force, exc.rule)
     rat = lambda key: sp.Rational(str(check.rational("load", key, load.get(key, 0))))
@@ -365,7 +367,7 @@ def load_scene(path: str | Path) -> Scene:
     if options.arithmetic == "exact":
         from .loads import manufactured_solution
         for problem in problems:
-            man = manufactured_solution(problem.solution, E)
+            man = manufactured_solution(problem.solution, E, problem.length, options.arithmetic)
             try:
                 man.exact(man.u, "solution")
             except InputError as exc:

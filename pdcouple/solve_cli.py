@@ -24,7 +24,7 @@ def scene_from_options(values: dict):
     problem = model.make_problem(length=raw["length"], bc=raw["bc"], E=raw["E"], solution=raw["solution"],
                                  a=raw["a"], b=raw["b"])
     options = model.make_options(arithmetic=raw["arithmetic"], delta_method=raw["delta_method"])
-    man = manufactured_solution(problem.solution, problem.E)
+    man = manufactured_solution(problem.solution, problem.E, problem.length, options.arithmetic)
     if options.arithmetic == "exact":
         man.exact(man.fb, "arithmetic")
     scene = Scene(path="<command line>", title="pdcouple solve", problems=(problem,), deltas=tuple(raw["delta"]),

@@ -115,23 +115,23 @@ FUNCTIONS = {
 }
 
 
-def _power(base, exponent: sp.Expr):
+def _power(base, exponent: sp.Expr, table: dict):
     if exponent.is_Integer:
         n = int(exponent)
         if n < 0:
-            def evaluate(v):
-                b = base(v)
+            def evaluate(v, memo):
+                b = base(v, memo)
                 if b.a <= 0 <= b.b:
                     raise Undecided
                 return b ** n
             return evaluate
-        return lambda v: base(v) ** n
+        return lambda v, memo: base(v, memo) ** n
     if exponent == sp.Rational(1, 2):
-        return lambda v: _sqrt(base(v))
-    e = _const(exponent) if exponent.is_Rational else _compile(exponent, None)(None)
+        return lambda v, memo: _sqrt(base(v, memo))
+    e = _const(exponent) if exponent.is_Rational else _compile(exponent, None, {})(None, {})
 
-    def evaluate(v):
-        b = base(v)
+    def evaluate(v, memo):
+        b = base(v, memo)
         if b.a < 0 or (b.a == 0 and e.a < 0):
             raise Undecided
         if b.b == 0:
@@ -140,38 +140,46 @@ def _power(base, exponent: sp.Expr):
     return evaluate
 
 
-def _compile(expr: sp.Expr, variable):
-    if expr == variable:
-        return lambda v: v
-    if expr.is_Rational:
-        c = _const(expr)
-        return lambda v: c
-    if expr is sp.pi:
-        return lambda v: iv.pi
-    if expr is sp.E:
-        return lambda v: iv.e
-    if expr.is_Add or expr.is_Mul:
-        parts = [_compile(a, variable) for a in expr.args]
-        if expr.is_Add:
-            def add(v):
-                total = parts[0](v)
-                for f in parts[1:]:
-                    total = total + f(v)
-                return total
-            return add
+def _shared(fn):
+    """Evaluate a compiled node once per call (derivative trees repeat subexpressions many times)."""
+    def evaluate(v, memo):
+        key = id(evaluate)
+        if key not in memo:
+            memo[key] = fn(v, memo)
+        return memo[key]
+    return evaluate
 
-        def mul(v):
-            total = parts[0](v)
+
+def _compile(expr: sp.Expr, variable, table: dict):
+    if expr in table:
+        return table[expr]
+    if expr == variable:
+        compiled = lambda v, memo: v
+    elif expr.is_Rational:
+        c = _const(expr)
+        compiled = lambda v, memo: c
+    elif expr is sp.pi:
+        compiled = lambda v, memo: iv.pi
+    elif expr is sp.E:
+        compiled = lambda v, memo: iv.e
+    elif expr.is_Add or expr.is_Mul:
+        parts = [_compile(a, variable, table) for a in expr.args]
+        add = expr.is_Add
+
+        def compiled(v, memo):
+            total = parts[0](v, memo)
             for f in parts[1:]:
-                total = total * f(v)
+                total = total + f(v, memo) if add else total * f(v, memo)
             return total
-        return mul
-    if expr.is_Pow:
-        return _power(_compile(expr.base, variable), expr.exp)
-    if isinstance(expr, sp.Function) and expr.func in FUNCTIONS and len(expr.args) == 1:
-        inner, fn = _compile(expr.args[0], variable), FUNCTIONS[expr.func]
-        return lambda v: fn(inner(v))
-    raise Undecided(f"no interval enclosure for {type(expr).__name__}")
+    elif expr.is_Pow:
+        compiled = _power(_compile(expr.base, variable, table), expr.exp, table)
+    elif isinstance(expr, sp.Function) and expr.func in FUNCTIONS and len(expr.args) == 1:
+        inner, fn = _compile(expr.args[0], variable, table), FUNCTIONS[expr.func]
+        compiled = lambda v, memo: fn(inner(v, memo))
+    else:
+        raise Undecided(f"no interval enclosure for {type(expr).__name__}")
+    table[expr] = compiled = _shared(compiled) if expr.args else compiled
+    return compiled
 
 
 def enclosure(expr: sp.Expr, variable: sp.Symbol):
@@ -180,11 +188,11 @@ def enclosure(expr: sp.Expr, variable: sp.Symbol):
     Raises :class:`Undecided` at compile time for heads it does not know and at evaluation time
     where the enclosure would leave a function's real domain.
     """
-    compiled = _compile(expr, variable)
+    compiled = _compile(expr, variable, {})
 
     def evaluate(v):
         try:
-            value = compiled(v)
+            value = compiled(v, {})
         except (ZeroDivisionError, ValueError, OverflowError):
             raise Undecided from None
         if value.a != value.a or value.b != value.b:

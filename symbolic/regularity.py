@@ -43,14 +43,14 @@ import mpmath
 import sympy as sp
 
 from . import intervals
-from .cost import check_cost, rational_function, short
+from .cost import MAX_DERIVATIVE_NODES, check_cost, polynomial, rational_function, short
 from .errors import InputError
 from .expressions import x
 
 __all__ = ["FLOAT64_BOUND", "check_cost", "check_data", "check_magnitude"]
 
 FLOAT64_BOUND = 1e300
-_PIECES, _DEPTH, _BUDGET = 32, 48, 4000
+_PIECES, _DEPTH, _BUDGET = 32, 48, 800
 _RELATION = {"nonzero": "≠ 0", "positive": "> 0", "nonneg": "≥ 0"}
 _ENTIRE = (sp.sin, sp.cos, sp.exp, sp.sinh, sp.cosh, sp.tanh, sp.atan)
 
@@ -133,7 +133,8 @@ def _identify(b: sp.Expr, r: Fraction, lo: Fraction, hi: Fraction):
         if lo <= c <= hi and _exact_zero(b, sp.Rational(c.numerator, c.denominator)):
             return sp.Rational(c.numerator, c.denominator)
     c = Fraction(float(r) / math.pi).limit_denominator(1000)
-    if lo <= c * Fraction(math.pi) <= hi and c and _exact_zero(b, sp.Rational(c.numerator, c.denominator) * sp.pi):
+    near = abs(float(c) * math.pi - float(r)) <= max(float(hi - lo), 1e-12 * abs(float(r)))
+    if c and near and _exact_zero(b, sp.Rational(c.numerator, c.denominator) * sp.pi):
         return sp.Rational(c.numerator, c.denominator) * sp.pi
     return None
 
@@ -193,7 +194,13 @@ def _decide(kind: str, b: sp.Expr, length: Fraction) -> None:
     points = [length * Fraction(i, count) for i in range(count + 1)]
     signs: dict = {}
     for t in points:
-        _point_check(kind, f, b, t, signs)
+        try:
+            _point_check(kind, f, b, t, signs)
+        except _Violation as v:
+            before = [s for s in points if s < t and signs.get(s) == 1]
+            if not before or v.at != t or kind == "nonzero":
+                raise
+            raise _Violation(_root(f, b, before[-1], t, 1), f"{sp.sstr(b)} < 0 beyond") from None
     _sign_change(kind, f, b, points, signs)
     stack, leaves, budget = [(p, q, 0) for p, q in zip(points, points[1:])], [], _BUDGET
     while stack:
@@ -211,8 +218,19 @@ def _decide(kind: str, b: sp.Expr, length: Fraction) -> None:
         _point_check(kind, f, b, m, signs)
         _sign_change(kind, f, b, [p, m, q], signs)
         stack += [(p, m, depth + 1), (m, q, depth + 1)]
-    for p, q in leaves:
+    for p, q in _runs(leaves):
         _exact(kind, b, p, q)
+
+
+def _runs(leaves, most: int = 8):
+    """Merge adjacent undecided pieces; beyond ``most`` runs, their hull (one exact count)."""
+    runs: list = []
+    for p, q in sorted(leaves):
+        if runs and runs[-1][1] == p:
+            runs[-1] = (runs[-1][0], q)
+        else:
+            runs.append((p, q))
+    return runs if len(runs) <= most else [(runs[0][0], runs[-1][1])]
 
 
 def _sign_change(kind, f, b, points, signs):
@@ -280,14 +298,14 @@ def check_data(expr, length, *, argument: str, derivatives: int, positive: bool 
     bar = f"the bar [0, {L}]"
     rule = f"{_needs(name, derivatives)} must be finite, real and continuous on the closed bar [0, {L}]"
     if not expr.free_symbols <= {x}:
-        raise InputError(argument, f"{name} = {sp.sstr(expr)} may depend on x only")
+        raise InputError(argument, f"{name} = {short(expr)} may depend on x only")
     if expr.has(sp.I, sp.zoo, sp.oo, -sp.oo, sp.nan) or any(a.is_real is False for a in expr.atoms(sp.Number)):
-        raise InputError(argument, f"{name} = {sp.sstr(expr)} is not real and finite ({rule})")
-    check_cost(expr, argument, derivatives=derivatives, name=name)
+        raise InputError(argument, f"{name} = {short(expr)} is not real and finite ({rule})")
+    cost = check_cost(expr, argument, derivatives=derivatives, name=name)
     try:
         conditions = _conditions(expr, derivatives)
     except _Unsupported as exc:
-        raise InputError(argument, f"cannot verify that {name} = {sp.sstr(expr)} is regular: "
+        raise InputError(argument, f"cannot verify that {name} = {short(expr)} is regular: "
                                    f"{type(exc.args[0]).__name__} is not supported ({rule})") from None
     if positive:
         conditions.append((0, "positive", expr, "is not positive", f"{name} must be > 0"))
@@ -300,11 +318,20 @@ def check_data(expr, length, *, argument: str, derivatives: int, positive: bool 
             raise InputError(argument, f"cannot verify that {sp.sstr(b)} {_RELATION[kind]} on {bar} "
                                        f"({rule})") from None
     if float64:
-        check_magnitude({_label(name, k): sp.diff(expr, x, k) for k in range(derivatives + 1)}, L, argument)
+        check_magnitude({_label(name, k): _derivative(expr, k, cost) for k in range(derivatives + 1)}, L, argument)
+
+
+def _derivative(expr: sp.Expr, k: int, cost) -> sp.Expr:
+    """The k-th derivative, unexpanded (tighter enclosures) unless sympy would build a large tree."""
+    if k == 0:
+        return expr
+    if cost.polynomial and cost.nodes[min(k, 2)] > MAX_DERIVATIVE_NODES:
+        return polynomial(expr).diff((x, k)).as_expr()
+    return sp.diff(expr, x, k)
 
 
 def _message(name, expr, order, b, verb, reason, v: _Violation, L: Fraction, rule: str) -> str:
-    subject = f"{name} = {sp.sstr(expr)}" if order == 0 else f"{_label(name, order)} (of {name} = {sp.sstr(expr)})"
+    subject = f"{name} = {short(expr)}" if order == 0 else f"{_label(name, order)} (of {name} = {short(expr)})"
     shown = v.detail and not v.detail.endswith("= 0 there") and (not v.detail.startswith("it is") or
                                                                  sp.sstr(b) in reason)
     detail = f"; {v.detail}" if shown else ""
@@ -318,9 +345,13 @@ def check_magnitude(exprs: dict, length, argument: str, bound: float = FLOAT64_B
         at = _exceeds(sp.sympify(expr), L, bound)
         if at is not None:
             point, size = at
-            text = f"about {size}" if size is not None else f"values that cannot be bounded by {bound:g}"
-            raise InputError(argument, f"{label} = {short(expr)} reaches {text} at {_where(point)}, beyond |·| ≤ {bound:g} for "
-                                       "float64 arithmetic on the bar; use mpmath arithmetic or rescale the data")
+            if size is None:
+                raise InputError(argument, f"{label} = {short(expr)} cannot be bounded by {bound:g} near {_where(point)} "
+                                           "by interval arithmetic, as float64 arithmetic needs; use mpmath arithmetic "
+                                           "or write the expression in factored form")
+            raise InputError(argument, f"{label} = {short(expr)} reaches at least {size} at {_where(point)}, beyond "
+                                       f"|·| ≤ {bound:g} for float64 arithmetic on the bar; use mpmath arithmetic or "
+                                       "rescale the data")
 
 
 def _exceeds(expr: sp.Expr, L: Fraction, bound: float):
@@ -328,7 +359,7 @@ def _exceeds(expr: sp.Expr, L: Fraction, bound: float):
     try:
         f = intervals.enclosure(expr, x)
     except intervals.Undecided:
-        return Fraction(0), None
+        return 0.0, None
     count = 8 if x in expr.free_symbols else 1
     stack = [(L * Fraction(i, count), L * Fraction(i + 1, count), 0) for i in range(count)]
     budget = _BUDGET
@@ -346,10 +377,10 @@ def _exceeds(expr: sp.Expr, L: Fraction, bound: float):
             except intervals.Undecided:
                 continue
             if min(abs(w.a), abs(w.b)) > bound and (w.a > 0 or w.b < 0):
-                return t, mpmath.nstr(max(abs(mpmath.mpf(w.a.a)), abs(mpmath.mpf(w.b.b))), 3)
+                return t, mpmath.nstr(min(abs(mpmath.mpf(w.a.a)), abs(mpmath.mpf(w.b.b))), 3)
         budget -= 1
         if depth >= _DEPTH or budget <= 0:
-            return (p + q) / 2, None
+            return float((p + q) / 2), None
         m = (p + q) / 2
         stack += [(p, m, depth + 1), (m, q, depth + 1)]
     return None

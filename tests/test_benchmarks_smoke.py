@@ -21,6 +21,7 @@ SCRIPTS = {
     "bench_accuracy.py": ("accuracy_quick", "the front"),
     "bench_exact_cost.py": ("exact_cost_quick", "| backend"),
     "bench_memory.py": ("memory_quick", "| method"),
+    "bench_dynamics.py": ("dynamics_quick", "step / matvec"),
 }
 
 

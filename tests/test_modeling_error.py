@@ -340,3 +340,40 @@ def test_run_taylor():
         run_taylor({"operator": "pd-stencil", "order": "4"})
     with pytest.raises(InputError):
         run_taylor({"operator": "nope"})
+
+
+# --- u = 0, degree bombs, the polynomial-arithmetic source -------------------------------------------
+
+@pytest.mark.parametrize("bc,horizon", [("mixed", "constant"), ("dirichlet", "variable")])
+def test_zero_solution_has_zero_modeling_error(bc, horizon):
+    me = modeling_error(3, 1, 2, R(1, 8), "0", bc, horizon)
+    assert me.v_max == 0 and me.v_min == 0 and all(p == 0 for _, _, p in me.pieces)
+    assert discrete_prediction(3, 1, 2, R(1, 8), 2, "0", bc, "VHCM").v_max == 0
+    out = vmax_report(3, 1, 2, R(1, 8), "0", bc, horizon)
+    assert out["v_max"] == "0" and out["v_max_float"] == 0.0
+
+
+@pytest.mark.parametrize("text,degree", [("(x**64)**64", 4096), ("(((x+1)**64)**64)**64", 262144),
+                                         ("x**40*(x-1)**25", 65)])
+def test_degree_bomb_is_refused_with_the_limit(text, degree):
+    with pytest.raises(InputError) as err:
+        modeling_error(3, 1, 2, R(1, 8), text)
+    assert err.value.argument == "--solution"
+    assert f"degree up to {degree}" in err.value.rule and "exceeds 64" in err.value.rule
+
+
+def test_degree_limit_is_inclusive():
+    me = modeling_error(3, 1, 2, R(1, 8), "x**64/10**40")
+    assert me.v_max > 0
+
+
+@given(st.lists(st.fractions(min_value=-3, max_value=3, max_denominator=9), min_size=1, max_size=9))
+@settings(max_examples=25, deadline=None, database=None)
+def test_pd_source_equals_the_series_term_by_term(coeffs):
+    """pd_source (Poly arithmetic) = Σ_k c_k δ_v^(2k-2) u^(2k) formed as expressions."""
+    from pdcouple.symbolic.taylor import pd_coefficient
+    u = sum(R(c.numerator, c.denominator) * x ** k for k, c in enumerate(coeffs))
+    profile = variable_profile(R(1), R(2), delta)
+    for (lo, hi, s), (_, _, dv) in zip(pd_source(u, profile), profile.pieces()):
+        direct = sum((pd_coefficient(k) * dv ** (2 * k - 2) * sp.diff(u, x, 2 * k) for k in range(2, 6)), sp.Integer(0))
+        assert sp.expand(s - direct) == 0

@@ -31,11 +31,11 @@ def test_table3_variant_creates_energy():
 
 @pytest.mark.parametrize("method, variant", CONSERVING + [("MSCM", "table3")])
 def test_reflection_vanishes_for_long_waves(method, variant):
-    thetas = np.array([0.2, 0.1, 0.05, 0.025])
+    thetas = np.array([0.04, 0.02, 0.01, 0.005])
     R = np.abs(sweep(method, 4, 16, thetas, variant)[0]) ** 2
-    assert np.all(np.diff(R) < 0) and R[-1] < 1e-6
-    # at least quadratic decay: halving θ divides R by 4 or more
-    assert np.all(R[1:] / R[:-1] < 0.26)
+    assert np.all(np.diff(R) < 0) and R[-1] < 1e-12
+    # R ∝ θ⁶ for long waves (|r| ∝ θ³): halving θ divides R by about 2⁶
+    assert 5.9 < np.log2(R[-2] / R[-1]) < 6.1
 
 
 @pytest.mark.parametrize("method, variant", CONSERVING)

@@ -90,7 +90,7 @@ def prepare(method: str, m: int, sizes: tuple[int, int, int], *, variant: str | 
     probe_reduced = None
     if probe and reduced.size > DENSE_MAX:
         pad = 3 * m + 24
-        small = (2 * pad + 40, 0, 0) if method in ("FDM", "PD") else (pad, sizes[1], pad)
+        small = (2 * pad + 40, 0, 0) if method in ("FDM", "PD") else (pad, _probe_width(method, m, variant, sizes[1]), pad)
         probe_reduced = reduce(_static(method, m, variant, small, h, E), float(rho))
     spec = spectrum(reduced, probe_reduced, bulk_bound(method, m, float(E), float(rho), float(h)))
     if not spec.real_nonnegative:
@@ -102,6 +102,17 @@ def prepare(method: str, m: int, sizes: tuple[int, int, int], *, variant: str | 
             raise InputError("method", text + " (refused; allow it explicitly to watch the growth)")
         warnings.warn(UnstableWarning(text), stacklevel=2)
     return Model(method, m, variant, tuple(sizes), float(h), float(E), float(rho), reduced, spec)
+
+
+def _probe_width(method: str, m: int, variant, width: int) -> int:
+    """The patch of the probe bar: the bar's own up to 4m + 16 spacings (an interface mode decays
+    over a few horizons), longer only where the layout's size rules ask for it."""
+    from pdcouple.kernels import kernel
+    mod = kernel(method, "dirichlet", m, variant or "text")
+    probe = min(width, 4 * m + 16)
+    while probe < width and mod.size_violation(3 * m + 24, probe, 3 * m + 24) is not None:
+        probe += 1
+    return probe
 
 
 def _static(method, m, variant, sizes, h, E):
