@@ -1,7 +1,7 @@
 """Δ(x) = u_CM − u_FDM on the grid nodes (eq. 65), its signed maximum Δ_max (eq. 66), and the
 cancellation-safe way to compute it in floating point.
 
-Δ_max is the signed maximum of Δ over the grid, not max |Δ| (discretization notes); the node where
+Δ_max is the signed maximum of Δ over the grid, not max |Δ| (docs/discretization.md); the node where
 it is attained is the first one in the grid order. :func:`delta`, :func:`signed_max` and
 :func:`max_abs` work for float arrays and for object arrays of Fractions or mpf.
 

@@ -12,7 +12,7 @@ the noise floor of the residual (:func:`noise_floor`, ~1e-24 … 1e-22 relative)
 Refinement converges while eps times the row-equilibrated (Skeel) condition number is ≪ 1, not
 the raw 2-norm one, since the float factors are computed on row-scaled rows
 (``numeric.segmented.SegmentedLU``): MDCM at δ = 1/2048, m = 8 has cond₂ = 2.7e15 but 3.6e9 after
-equilibration, and converges in 3 + 3 steps (reference and correction of ``numeric.delta``).
+equilibration, and converges in 3 + 2 steps (reference and correction of ``numeric.delta``).
 :class:`Refinement` records the history and ``converged`` so a caller can fall back to exact or
 mpmath arithmetic.
 

@@ -8,7 +8,7 @@ from this data: the generated assembly code (``codegen``), the size rules that r
 short for a method (:func:`check_sizes`), and the load vector structure.
 
 Methods: FDM (the reference, eqs. 1–3), MDCM (eqs. 33–39), MSCM (eqs. 40–48, in the ``text`` and
-``published`` variants of the discretization notes) and VHCM (eqs. 50–62, node a + k h with
+``published`` variants of docs/discretization.md) and VHCM (eqs. 50–62, node a + k h with
 horizon min(k, m) h).
 """
 from __future__ import annotations

@@ -4,7 +4,7 @@ One list per concept, shared by the CLI flags, the scene keys, the Python API an
 records, with the older spellings accepted as aliases (a scene's ``right = "neumann"`` is the
 boundary condition ``mixed``). Plain Python, so every layer and the CLI's start-up can import it.
 
-Variant rules. MSCM has two discretizations (discretization notes): ``text`` (eqs. 40–48) and
+Variant rules. MSCM has two discretizations (docs/discretization.md): ``text`` (eqs. 40–48) and
 ``published`` (the one behind the m = 4 and 8 entries of Tables 1–2, defined for m ≥ 4; for
 m < 4 it is the text structure). The rule ``paper`` picks ``text`` for m < 4 and ``published``
 for m ≥ 4, so each table of the paper is one command; the default stays ``text``. ``table3`` is

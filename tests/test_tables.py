@@ -1,6 +1,6 @@
 """Tables 1 and 2 of the paper: every Δ_max entry to the printed 7 decimals.
 
-MSCM m = 4, 8 use the published variant of the discretization notes, m = 2 the text variant.
+MSCM m = 4, 8 use the published variant (docs/discretization.md), m = 2 the text variant.
 The one misprinted entry (Table 1, VHCM, δ = 1/64, m = 8: printed 0.0002925, which is the MSCM
 m = 2 value of the same row block; the correct value is 0.0003537, consistent with the printed
 E_r = 0.01363 against v_max = 0.0003586) is asserted to be the misprint.
