@@ -4,14 +4,14 @@ One list per concept, shared by the CLI flags, the scene keys, the Python API an
 records, with the older spellings accepted as aliases (a scene's ``right = "neumann"`` is the
 boundary condition ``mixed``). Plain Python, so every layer and the CLI's start-up can import it.
 
-Variant rules. MSCM has two discretizations (docs/discretization.md): ``text`` (eqs. 40–48) and
-``published`` (the one behind the m = 4 and 8 entries of Tables 1–2, defined for m ≥ 4; for
-m < 4 it is the text structure). The rule ``paper`` picks ``text`` for m < 4 and ``published``
-for m ≥ 4, so each table of the paper is one command; the default stays ``text``. ``table3`` is
-the discretization behind the MSCM m = 4 and 8 entries of Table 3 (a ≠ 1): the published left
-side, and on the right the stress matched at b and b + 2h … b + δ with the displacement matched
-at b + h (docs/discretization.md); the rule ``paper-table3`` picks it for m ≥ 4 and ``text``
-below. Methods other than MSCM have no variant: :func:`variant_for` returns None for them.
+Variant rules. MSCM has three discretizations (docs/discretization.md): ``text`` (eqs. 40–48),
+``published`` (the one behind the m = 4 and 8 entries of Tables 1–2) and ``table3`` (below).
+The rule ``paper`` picks ``text`` for m < 4 and ``published`` for m ≥ 4, so each table of the
+paper is one command; the default stays ``text``. ``table3`` is the discretization behind the
+MSCM m = 4 and 8 entries of Table 3 (a ≠ 1): the published left side, and on the right the
+stress matched at b and b + 2h … b + δ with the displacement matched at b + h; the rule
+``paper-table3`` picks it for m ≥ 4 and ``text`` below. Methods other than MSCM have no
+variant: :func:`variant_for` returns None for them.
 """
 from __future__ import annotations
 
