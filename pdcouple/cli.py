@@ -95,10 +95,15 @@ def _command(args) -> int:
     return 0
 
 
+def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> str:
+    return f"pdcouple: warning: {message}\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     import warnings
     try:
         warnings.simplefilter("ignore", RuntimeWarning)   # non-finite values are refused, not warned about
+        warnings.formatwarning = _one_line_warning
         args = _parser().parse_args(argv)
         return _command(args)
     except InputError as exc:
