@@ -44,7 +44,8 @@ BEGIN, END = "<!-- accuracy-table:begin -->", "<!-- accuracy-table:end -->"
 
 def v_max(method: str, delta: Fraction) -> float:
     """v_max of eq. (20)/(70) for u = x⁴ with the method's horizon profile (symbolic.modeling_error)."""
-    from pdcouple.symbolic.modeling_error import horizon_of, modeling_error
+    from pdcouple.symbolic.modeling_error import modeling_error
+    from pdcouple.symbolic.vocabulary import horizon_of
     return float(modeling_error(LENGTH, A, B, delta, "x**4", "mixed", horizon=horizon_of(method)).v_max)
 
 

@@ -27,17 +27,12 @@ from .errors import InputError
 from .expressions import delta, parse_expression, x
 from .numbers import fraction_str, parse_rational
 from .taylor import discrete_source_coefficient, pd_coefficient
+from .vocabulary import BCS, COUPLINGS
+from .extrema import Extremum, at_delta, best, sign_of, symbolic_best
 
 _t = sp.Symbol("t", real=True)
 _dv = sp.Symbol("delta_v", nonnegative=True)
-BCS = ("mixed", "dirichlet")
 HORIZONS = ("constant", "variable")
-METHODS = ("MDCM", "MSCM", "VHCM")
-
-
-def horizon_of(method: str) -> str:
-    """The horizon profile whose v(x) a method's Δ approximates: eq. (26) for VHCM, constant otherwise."""
-    return "variable" if method == "VHCM" else "constant"
 
 
 def relative_error(delta_max, v_max) -> float | None:
@@ -148,117 +143,6 @@ def solve_two_point(source, length, bc: str) -> tuple:
 
 
 @dataclass(frozen=True)
-class Extremum:
-    """An extreme value, its leftmost location ``x`` and the set where it is attained."""
-
-    value: sp.Expr
-    x: sp.Expr
-    where: sp.Set
-
-
-def _sign(d: sp.Expr) -> int:
-    if d.is_Rational:
-        return int(sp.sign(d))
-    approx = sp.N(d, 60)
-    if abs(approx) > sp.Float("1e-45", 60):
-        return 1 if approx > 0 else -1
-    if sp.minimal_polynomial(d, _t) == _t:
-        return 0
-    raise ArithmeticError(f"cannot decide the sign of {d}")
-
-
-def _value_at(poly: sp.Poly, r: sp.Expr) -> sp.Expr:
-    if r.is_Rational:
-        return poly.eval(r)
-    mp = sp.minimal_polynomial(r, x, polys=True)
-    return sp.expand(poly.rem(mp).as_expr().subs(x, r))
-
-
-def _candidates(pieces):
-    """(value, set, kind) for every piece end, interior critical point and plateau."""
-    out = []
-    for i, (lo, hi, v) in enumerate(pieces):
-        poly = sp.Poly(v, x)
-        dpoly = poly.diff(x)
-        if dpoly.is_zero:
-            out.append((poly.eval(lo), sp.Interval(lo, hi), ("plateau", i, None)))
-            continue
-        out.append((poly.eval(lo), sp.FiniteSet(lo), ("end", i, "lo")))
-        out.append((poly.eval(hi), sp.FiniteSet(hi), ("end", i, "hi")))
-        for r in dict.fromkeys(dpoly.real_roots()):
-            if lo < r < hi:
-                out.append((_value_at(poly, r), sp.FiniteSet(r), ("root", i, r)))
-    return out
-
-
-def _best(pieces, sense: int):
-    """Exact extremum (sense = 1: max, -1: min) of numeric pieces, with the kinds attaining it."""
-    best, ties = None, []
-    for value, where, kind in _candidates(pieces):
-        c = 1 if best is None else sense * _sign(value - best)
-        if c > 0:
-            best, ties = value, [(where, kind)]
-        elif c == 0:
-            ties.append((where, kind))
-    where = sp.Union(*[w for w, _ in ties])
-    leftmost = min((w.start if isinstance(w, sp.Interval) else min(w, key=lambda r: sp.N(r, 30))
-                    for w, _ in ties), key=lambda r: sp.N(r, 30))
-    return Extremum(best, leftmost, where), [k for _, k in ties]
-
-
-def _at_delta(pieces, value):
-    return [(lo.subs(delta, value), hi.subs(delta, value), v.subs(delta, value)) for lo, hi, v in pieces]
-
-
-def _symbolic_best(pieces, sense: int, probe):
-    """Closed form in δ: the extremum's kind is found at a small exact δ (δ → 0+) and carried over."""
-    kinds = _best(_at_delta(pieces, probe), sense)[1]
-    sets, found = [], []
-    for kind, i, extra in kinds:
-        lo, hi, v = pieces[i]
-        if kind == "plateau":
-            found.append((sp.expand(v.subs(x, lo)), lo))
-            sets.append(sp.Interval(lo, hi))
-            continue
-        if kind == "end":
-            at = lo if extra == "lo" else hi
-        else:
-            at = _root_branch(sp.diff(v, x), extra, probe)
-        found.append((sp.expand(v.subs(x, at)), at))
-        sets.append(sp.FiniteSet(at))
-    value, at = min(found, key=lambda f: sp.N(f[1].subs(delta, probe), 30))
-    return Extremum(value, at, _union(sets))
-
-
-def _union(sets) -> sp.Set:
-    """Union that also joins intervals with symbolic endpoints meeting at a point (b - δ/2 .. b .. ℓ)."""
-    spans = [(s.start, s.end) for s in sets if isinstance(s, sp.Interval)]
-    changed = True
-    while changed:
-        changed = False
-        for i, j in ((i, j) for i in range(len(spans)) for j in range(len(spans)) if i != j):
-            if sp.expand(spans[i][1] - spans[j][0]) == 0:
-                spans[i] = (spans[i][0], spans[j][1])
-                del spans[j]
-                changed = True
-                break
-    points = [p for s in sets if isinstance(s, sp.FiniteSet) for p in s
-              if not any(sp.expand(p - lo) == 0 or sp.expand(p - hi) == 0 for lo, hi in spans)]
-    return sp.Union(*[sp.Interval(lo, hi) for lo, hi in spans], sp.FiniteSet(*points))
-
-
-def _root_branch(dv: sp.Expr, numeric_root, probe) -> sp.Expr:
-    poly = sp.Poly(dv, x)
-    if poly.degree() > 2:
-        raise InputError("--delta", f"no closed form in delta offered: v' = 0 has degree {poly.degree()} on "
-                         "the piece holding the extremum (radicals only up to degree 2); give delta as a number")
-    target = complex(sp.N(numeric_root, 30))
-    root = min(sp.roots(poly, multiple=True),
-               key=lambda r: abs(complex(sp.N(r.subs(delta, probe), 30)) - target))
-    return sp.expand(root) if root.is_polynomial(delta) else root
-
-
-@dataclass(frozen=True)
 class ModelingError:
     """v(x) of eqs. (16)-(19) generalized, with its exact extrema (see the module docstring)."""
 
@@ -288,13 +172,13 @@ class ModelingError:
     def extreme(self) -> Extremum:
         """The extremum of largest magnitude (the maximum on a tie), for δ → 0+ if symbolic."""
         probe = {delta: self.probes[-1]} if self.probes else {}
-        bigger = _sign(abs(self.v_max.subs(probe)) - abs(self.v_min.subs(probe)))
+        bigger = sign_of(abs(self.v_max.subs(probe)) - abs(self.v_min.subs(probe)))
         return self.maximum if bigger >= 0 else self.minimum
 
     def at(self, point) -> sp.Expr:
         """v at an exact point of [0, ℓ]."""
         for lo, hi, v in self.pieces:
-            if _sign(sp.sympify(point) - hi) <= 0:
+            if sign_of(sp.sympify(point) - hi) <= 0:
                 return sp.expand(v.subs(x, point))
         raise ValueError(f"{point} outside [0, {self.length}]")
 
@@ -366,14 +250,14 @@ def modeling_error(length, a, b, delta_value, solution, bc: str = "mixed", horiz
     if d == delta:
         cap = sp.Min(a, length - b) if horizon == "constant" else (b - a) / 2
         probes = (cap / 8, cap / 1024)
-        maximum, minimum = _symbolic_best(pieces, 1, probes[1]), _symbolic_best(pieces, -1, probes[1])
-        check = _at_delta(pieces, probes[0])
-        agree = all(_sign(e.value.subs(delta, probes[0]) - _best(check, s)[0].value) == 0
+        maximum, minimum = symbolic_best(pieces, 1, probes[1]), symbolic_best(pieces, -1, probes[1])
+        check = at_delta(pieces, probes[0])
+        agree = all(sign_of(e.value.subs(delta, probes[0]) - best(check, s)[0].value) == 0
                     for e, s in ((maximum, 1), (minimum, -1)))
         valid += (f"; extremum branch chosen as delta -> 0+ (at delta = {probes[1]}), "
                   f"{'confirmed' if agree else 'NOT the extremum'} at delta = {probes[0]}")
     else:
-        (maximum, _), (minimum, _) = _best(pieces, 1), _best(pieces, -1)
+        (maximum, _), (minimum, _) = best(pieces, 1), best(pieces, -1)
     return ModelingError(length, a, b, d, bc, name or profile.name, u, source, pieces, v, maximum, minimum,
                          valid, probes)
 
@@ -389,8 +273,8 @@ def discrete_prediction(length, a, b, delta_value, m: int, solution, bc: str = "
     three-point Laplacian (q = 1) equals the FD reference. Interface rows contribute O(δ³), so
     Δ_max = (this v_max) + O(δ³); for k = 2 the factor is 1 - 1/m².
     """
-    if method not in METHODS:
-        raise InputError("--method", f"must be one of {', '.join(METHODS)}, got {method!r}")
+    if method not in COUPLINGS:
+        raise InputError("--method", f"must be one of {', '.join(COUPLINGS)}, got {method!r}")
     if not isinstance(m, int) or m < 1:
         raise InputError("--m", f"must be a positive integer, got {m!r}")
     d = delta if delta_value in (delta, "delta") else _rational(delta_value, "--delta")

@@ -15,7 +15,8 @@ import pytest
 
 from pdcouple import studies
 from pdcouple.numeric.conditioning import loglog_slope
-from pdcouple.symbolic.modeling_error import horizon_of, modeling_error
+from pdcouple.symbolic.modeling_error import modeling_error
+from pdcouple.symbolic.vocabulary import horizon_of
 
 from paper_cases import QUARTIC, paper_case, solve
 from scene_helpers import run_json, scene_text, write_scene
