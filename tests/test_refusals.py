@@ -142,3 +142,14 @@ def test_converged_covers_the_reference_refinement():
     assert solved.converged is True
     solved.refinement = None
     assert solved.converged is None
+
+
+def test_long_exact_runs_show_progress_inside_the_solve(capsys):
+    """An accepted exact run reports the rows eliminated, not only the products finished."""
+    from pdcouple.scene_cli import run_loaded
+    from pdcouple.solve_cli import scene_from_options
+    scene = scene_from_options({"method": "MSCM", "delta": "1/32", "m": "4", "arithmetic": "exact"})
+    run_loaded(scene, progress=True)
+    err = capsys.readouterr().err
+    shares = [float(part.split("%")[0].split("]")[-1]) for part in err.split("\r") if "%" in part]
+    assert len(shares) > 10 and shares == sorted(shares) and shares[-1] == 100.0
