@@ -1,9 +1,10 @@
 """The lazy product graph behind both front ends: a scene's outputs pull only what they need.
 
 Every intermediate result is a *product* named by a :class:`~pdcouple.products.Key`; its kind
-(registered in :mod:`pdcouple.kinds` and :mod:`pdcouple.figures`) says what it needs and how it
-is made. :data:`OUTPUTS` maps each output a scene may ask for to the keys it needs directly;
-:meth:`Runner.plan` closes that set under the kinds' needs in dependency order, so a run
+(registered in :mod:`pdcouple.kinds`, :mod:`pdcouple.figures` and :mod:`pdcouple.dynamics.kinds`)
+says what it needs and how it is made. :data:`OUTPUTS` maps each output a scene may ask for to
+the keys it needs directly; :meth:`Runner.plan` closes that set under the kinds' needs in
+dependency order, so a run
 computes each product once and nothing else (the FDM reference once per grid h, BC and
 arithmetic, whatever the methods). Every product computed is recorded in ``computed`` with its
 own wall time. ``pdcouple solve`` is a scene built from flags (:mod:`pdcouple.solve_cli`), so
@@ -16,6 +17,7 @@ import sys
 import time
 
 from . import figures, kinds  # noqa: F401  (register their product kinds)
+from .dynamics import kinds as dynamics_kinds  # noqa: F401
 from .products import REGISTRY, Context, Key, key
 
 
@@ -30,6 +32,19 @@ def _solves(s, ctx):
 def _cases(s, ctx):
     return [key("relative_error", **{k: v for k, v in ctx.solve_key(method, p, d, m).params if k != "kappa_factor"})
             for method, p, d, m in _combos(s)]
+
+
+def _waves(kind):
+    """One product per (method, δ, m) of the time domain; reflection needs a coupling (FDM has no patch)."""
+    def keys(s, ctx):
+        return [key(kind, method=method, variant=s.variant(method, m), delta=d, m=m)
+                for d in s.deltas for m in s.ms for method in s.methods if kind != "reflection" or method != "FDM"]
+    return keys
+
+
+def _reflections(s, ctx):
+    return [key("reflection", **dict(k.params), theta=text) for k in _waves("reflection")(s, ctx)
+            for text, _ in s.dynamics.thetas]
 
 
 def _vmaxes(s, ctx):
@@ -56,6 +71,9 @@ OUTPUTS = {
     "generated_code": lambda s, ctx: list(dict.fromkeys(
         key("generated_code", method=method, variant=s.variant(method, m), bc=p.bc, m=m)
         for p in s.problems for m in s.ms for method in s.methods)),
+    "energy": _waves("energy"),
+    "reflection": _reflections,
+    "spacetime": _waves("spacetime"),
 } | {name: (lambda s, ctx, name=name: [key("figure", name=name)]) for name in figures.FIGURES}
 
 

@@ -4,7 +4,8 @@
 otherwise Markdown tables (Table 1–3 in the paper's layout when Δ_max, v_max and E_r are asked
 for). ``--out DIR`` writes ``SCENE.json``, ``SCENE_NAME.md`` and ``SCENE_NAME.csv`` per table output
 (SCENE is the file's stem, ``SCENE_table.md`` the Table 1–3 layout) and ``FIG.png`` / ``FIG.pdf``
-per figure, through :func:`pdcouple.publish.publish` only after the whole run succeeded (staged,
+per figure (``spacetime_METHOD_deltaD_mM.png`` / ``.pdf`` per simulation of the output
+``spacetime``), through :func:`pdcouple.publish.publish` only after the whole run succeeded (staged,
 checked, rolled back on failure: a failed run leaves no partial result). Figures are drawn only
 when they are written. Errors are :class:`~pdcouple.symbolic.errors.InputError` (one line, exit
 status 2, printed by the CLI).
@@ -54,8 +55,10 @@ def _record(runner, name: str, k, value) -> dict:
                                    "x_max": _num(value.x_max)})
     if name == "generated_code":
         return rec | {"source": value}
-    if name in FIGURES:
+    if name in FIGURES or name == "spacetime":
         return rec | {"files": []}
+    if name == "reflection":             # exactly a line of `pdcouple reflect --json`
+        return check_finite(dict(value))
     return check_finite(rec | value)
 
 
@@ -125,12 +128,29 @@ def markdown_sections(scene, results: dict) -> dict[str, str]:
         elif name == "generated_code":
             out[name] = "\n\n".join(f"#### {r['method']} {r['variant']} {r['bc']} m = {r['m']}\n\n```python\n"
                                     f"{r['source']}```" for r in records)
-        elif name in FIGURES:
+        elif name in ("energy", "reflection"):
+            out[name] = _wave_table(name, records)
+        elif name in FIGURES or name == "spacetime":
             files = [f for r in records for f in r["files"]]
             out[name] = f"{name}: " + (", ".join(files) if files else "not drawn (use --out DIR to write PNG and PDF)")
         else:
             out[name] = _study_tables(name, records)
     return out
+
+
+def _wave_table(name: str, records: list[dict]) -> str:
+    """The energy budget per (method, δ, m), or R, T per θ as `pdcouple reflect` prints them."""
+    if name == "reflection":
+        return markdown(["method", "variant", "m", "δ", "W", "θ", "ω", "R", "T", "R + T − 1"],
+                        [[r["method"], r["variant"], r["m"], r["delta"], r["width"], r["theta"], r["omega"], r["R"],
+                          r["T"], r["balance"]] for r in records])
+    return markdown(["method", "variant", "δ", "m", "Δt", "steps", "E_R/E_I", "⟨R⟩", "E_T/E_I", "⟨T⟩",
+                     "energy excursion", "left in the patch"],
+                    [[r["method"], r["variant"], r["delta"], r["m"], r["dt"], r["steps"], r["reflected_ratio"],
+                      r["R_mean"], r["transmitted_ratio"], r["T_mean"], r["energy_excursion"], r["residual_amplitude"]]
+                     for r in records]) + ("\n\n⟨R⟩, ⟨T⟩: R(θ), T(θ) of the frequency domain averaged over the packet's "
+                                          "spectrum (docs/dynamics.md); E_R/E_I, E_T/E_I measured at t_end left and "
+                                          "right of the patch. (Energy histories: use --json or --out.)")
 
 
 def _csv(records: list[dict]) -> str:
@@ -181,11 +201,18 @@ def run_scene_command(args) -> int:
                 for kind in ("png", "pdf"):
                     files[f"{name}.{kind}"] = drawn[kind]
                 results[name][0]["files"] = [str(Path(args.out) / f"{name}.{kind}") for kind in ("png", "pdf")]
+            if name == "spacetime":
+                for rec, k in zip(results[name], runner.requested[name]):
+                    figure = runner.values[k]
+                    drawn = figure.render()
+                    for kind in ("png", "pdf"):
+                        files[f"{figure.stem}.{kind}"] = drawn[kind]
+                    rec["files"] = [str(Path(args.out) / f"{figure.stem}.{kind}") for kind in ("png", "pdf")]
         for name, text in markdown_sections(scene, results).items():
-            if name not in FIGURES:
+            if name not in FIGURES and name != "spacetime":
                 files[f"{stem}_{name}.md"] = (text + "\n").encode()
         for name, records in results.items():
-            if name not in FIGURES and name != "generated_code":
+            if name not in FIGURES and name not in ("generated_code", "spacetime"):
                 files[f"{stem}_{name}.csv"] = _csv(records).encode()
         for rec in results.get("generated_code", []):
             variant = f"_{rec['variant']}" if rec["variant"] else ""

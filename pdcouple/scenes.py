@@ -11,7 +11,8 @@ checked with :func:`pdcouple.model.geometry` for every combination the scene ask
 5.1, eq. 30), so a scene that loads can run. The words are those of the CLI
 (:mod:`pdcouple.symbolic.vocabulary`): ``right`` is ``neumann`` (alias of ``mixed``) or
 ``dirichlet``; ``[methods] variant`` (alias ``mscm_variant``) is a variant, the rule ``paper`` or
-a table by m; ``use`` may include ``FDM``.
+a table by m; ``use`` may include ``FDM``. ``[dynamics]`` (waves, extensions §5) is read by
+:mod:`pdcouple.dynamics.section`; a scene asking only for its outputs needs no ``[load]``.
 """
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ from pdcouple.symbolic.errors import InputError
 from pdcouple.symbolic.numbers import fraction_str, parse_rational
 
 from . import model
+from .dynamics import section as dyn_section
 from .vocabulary import FIELDS, OUTPUTS, field_of
 
 BC_NAMES = dict(words.BC_ALIASES)
@@ -46,6 +48,7 @@ SCHEMA = {
     "kappa": {"c": ("rational_list", False), "c_min": ("rational", False), "c_max": ("rational", False),
               "count": ("int", False), "use": ("method_list", False)},
     "conditioning": {"dense_max": ("int", False), "m": ("int_list", False)},
+    "dynamics": {k: ("checked in pdcouple.dynamics.section", False) for k in dyn_section.KEYS},
 }
 
 
@@ -68,6 +71,7 @@ class Scene:
     kappa_methods: tuple[str, ...] = ()
     dense_max: int = 3000
     conditioning_ms: tuple[int, ...] = ()
+    dynamics: dyn_section.Dynamics = dyn_section.Dynamics()
     raw: dict = field(default_factory=dict, compare=False, hash=False, repr=False)
 
     @property
@@ -353,8 +357,14 @@ def load_scene(path: str | Path) -> Scene:
     rights = check.listed("boundary", "right", data["boundary"]["right"],
                           lambda s, k, v: check.choice(s, k, v, tuple(BC_NAMES)))
     bcs = list(dict.fromkeys(BC_NAMES[r] for r in rights))
-    pairs = _solutions(check, load, bcs, E, length) if load else check.fail("load", "solution", None,
-                                                                           "or body_force is required in [load]")
+    wants = check.listed("output", "want", data["output"]["want"],
+                         lambda s, k, v: check.choice(s, k, v, OUTPUTS), strict=True)
+    if load:
+        pairs = _solutions(check, load, bcs, E, length)
+    elif set(wants) <= set(dyn_section.OUTPUTS):    # free waves: the load is not used
+        pairs = [(bc, "0") for bc in bcs]
+    else:
+        check.fail("load", "solution", None, "or body_force is required in [load]")
     problems = tuple(model.Problem(length=length, bc=bc, E=E, solution=text, patches=(model.Patch(a=a, b=b),))
                      for bc, text in pairs)
     use = check.listed("methods", "use", methods.get("use", list(words.COUPLINGS)),
@@ -373,25 +383,25 @@ def load_scene(path: str | Path) -> Scene:
             except InputError as exc:
                 check.fail("methods", "arithmetic", options.arithmetic,
                            f"cannot be used with u = {problem.solution}: {exc.rule}")
-    wants = check.listed("output", "want", data["output"]["want"],
-                         lambda s, k, v: check.choice(s, k, v, OUTPUTS), strict=True)
     study, kappa, cond = data.get("study", {}), data.get("kappa", {}), data.get("conditioning", {})
     fixed_m = check.integer("study", "fixed_m", study.get("fixed_m", ms[0]))
     fixed_delta = check.rational("study", "fixed_delta", study.get("fixed_delta", fraction_str(deltas[0])))
     couplings = [u for u in use if u != "FDM"]
-    kappa_methods = check.listed("kappa", "use", kappa.get("use", [u for u in couplings if u != "VHCM"] or couplings),
-                                 lambda s, k, v: check.choice(s, k, v, words.COUPLINGS), strict="use" in kappa)
+    studied = kappa.get("use", [u for u in couplings if u != "VHCM"] or couplings)
+    kappa_methods = check.listed("kappa", "use", studied, lambda s, k, v: check.choice(s, k, v, words.COUPLINGS),
+                                 strict="use" in kappa) if studied or "use" in kappa else []   # FDM only: none
     scene = Scene(path=path, title=title, problems=problems, deltas=tuple(dict.fromkeys(deltas)),
                   ms=tuple(dict.fromkeys(ms)), methods=tuple(dict.fromkeys(use)), variants=variants,
                   options=options, outputs=tuple(dict.fromkeys(wants)), fixed_m=fixed_m, fixed_delta=fixed_delta,
                   kappa_c=_kappa_values(check, kappa), kappa_methods=tuple(dict.fromkeys(kappa_methods)),
                   dense_max=check.integer("conditioning", "dense_max", cond.get("dense_max", 3000)),
                   conditioning_ms=tuple(check.listed("conditioning", "m", cond.get("m", ms), check.integer)),
-                  raw=data)
+                  dynamics=dyn_section.parse_section(check, data.get("dynamics", {})), raw=data)
     if fixed_m not in scene.ms:
         check.fail("study", "fixed_m", fixed_m, f"must be one of [nonlocal] m = {_show(list(scene.ms))}")
     if fixed_delta not in scene.deltas:
         check.fail("study", "fixed_delta", study.get("fixed_delta"),
                    f"must be one of [nonlocal] delta = {_show([fraction_str(d) for d in scene.deltas])}")
     _check_geometry(check, scene)
+    dyn_section.check_scene(check, scene, scene.dynamics)
     return scene

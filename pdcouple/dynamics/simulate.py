@@ -192,8 +192,10 @@ class History:
 
 
 def run(model: Model, x0: np.ndarray, x1: np.ndarray, dt: float, steps: int, *, energy_every: int = 0,
-        snapshot_every: int = 0, stop=None, check_every: int = 50, growth: float = 1e6) -> History:
+        snapshot_every: int = 0, stop=None, check_every: int = 50, growth: float = 1e6,
+        snapshot_nodes=slice(None)) -> History:
     """Integrate from x^0, x^1 for up to ``steps`` steps; ``stop(model, x_new, x, n)`` may end the run early.
+    Snapshots keep the grid nodes ``snapshot_nodes`` (an index or slice; default all).
 
     A run whose amplitude exceeds ``growth`` × the initial one stops with ``stopped = "growth"``."""
     stepper = Stepper(model.reduced, dt)
@@ -206,7 +208,7 @@ def run(model: Model, x0: np.ndarray, x1: np.ndarray, dt: float, steps: int, *, 
             hist.energy.append(energy(model, x_new, x, dt))
         if snapshot_every and n % snapshot_every == 0:
             hist.snapshot_times.append(n * dt)
-            hist.snapshots.append(model.grid(x))
+            hist.snapshots.append(model.grid(x)[snapshot_nodes])
         if n % check_every == 0:
             if not np.isfinite(x_new).all() or np.abs(x_new).max() > growth * peak:
                 hist.stopped = "growth"
