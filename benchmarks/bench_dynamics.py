@@ -13,6 +13,8 @@ unknowns (patch in the middle third), this measures in one process
 
     python benchmarks/bench_dynamics.py              # N = 10⁶, m = 8 (about a minute)
     python benchmarks/bench_dynamics.py --quick      # N = 10⁴, seconds
+    python benchmarks/bench_dynamics.py --plot benchmarks/results/dynamics.json --figure docs/img/dynamics_cost.png
+                                                     # the figure of docs/performance.md from saved rows
 """
 from __future__ import annotations
 
@@ -67,7 +69,14 @@ def main(argv=None) -> int:
     parser.add_argument("--size", type=float, default=1e6, help="unknowns (default 10⁶)")
     parser.add_argument("--m", type=int, default=8)
     parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--plot", default=None, help="draw the figure from these saved rows (JSON) instead of measuring")
+    parser.add_argument("--figure", default=None, help="write the figure (PNG, and PDF beside it) here")
     args = parser.parse_args(argv)
+    if args.plot:
+        import json
+        rows = json.loads(Path(args.plot).read_text())["rows"]
+        figure(rows, Path(args.figure or "dynamics_cost.png"))
+        return 0
     n = 10_000 if args.quick else int(args.size)
     repeats = 3 if args.quick else args.repeats
     rows = [measure(method, variant, args.m, n, repeats) for method, variant in METHODS]
@@ -76,7 +85,33 @@ def main(argv=None) -> int:
                                          "step / matvec"]))
     name = "dynamics_quick" if args.quick else "dynamics"
     write_results(name, rows, args.out, {"m": args.m, "size": n, "repeats": repeats})
+    if args.figure:
+        figure(rows, Path(args.figure))
     return 0
+
+
+def figure(rows: list[dict], path: Path) -> None:
+    """Bars: one step and one CSR product K·x per method, with the ratio printed above each pair."""
+    import numpy as np
+    from matplotlib.figure import Figure
+    labels = [r["method"] + (f"\n({r['variant']})" if r.get("variant") else "") for r in rows]
+    fig = Figure(figsize=(3.4, 2.4))
+    ax = fig.subplots()
+    at = np.arange(len(rows))
+    ax.bar(at - 0.2, [r["step_ms"] for r in rows], 0.4, label="one step", color="tab:blue")
+    ax.bar(at + 0.2, [r["matvec_ms"] for r in rows], 0.4, label="CSR $K\\,x$", color="tab:gray", hatch="//")
+    for i, r in enumerate(rows):
+        ax.text(i, max(r["step_ms"], r["matvec_ms"]) * 1.04, f"{r['ratio']:.2f}×", ha="center", fontsize=8)
+    ax.set_xticks(at, labels, fontsize=8)
+    ax.set_ylabel("time (ms)", fontsize=8)
+    ax.set_title(f"N = {rows[0]['unknowns']:,}, m = {rows[0]['m']}", fontsize=8)
+    ax.tick_params(labelsize=8)
+    ax.legend(fontsize=8, frameon=False)
+    ax.set_ylim(0, 1.2 * max(max(r["step_ms"], r["matvec_ms"]) for r in rows))
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=300)
+    fig.savefig(path.with_suffix(".pdf"), metadata={"CreationDate": None})
 
 
 if __name__ == "__main__":
