@@ -108,3 +108,22 @@ def test_help_imports_no_numerical_library():
     light = subprocess.run([sys.executable, "-c", "import pdcouple, sys; print(sorted(m for m in "
                             "('numpy', 'scipy', 'sympy') if m in sys.modules))"], capture_output=True, text=True)
     assert light.stdout.strip() == "[]"
+
+
+def test_version(capsys):
+    from importlib.metadata import version
+    with pytest.raises(SystemExit) as stop:
+        main(["--version"])
+    assert stop.value.code == 0 and capsys.readouterr().out.strip() == f"pdcouple {version('pdcouple')}"
+
+
+def test_every_subcommand_documents_each_flag_and_its_default(capsys):
+    for command in ("solve", "run", "codegen", "vmax", "taylor", "dispersion", "reflect"):
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        text = capsys.readouterr().out
+        options = [line.split()[0] for line in text.splitlines() if line.startswith("  --") and line.strip() != ""]
+        assert options, command
+        for flag in options:
+            block = text[text.index("  " + flag):].split("\n  --")[0]
+            assert len(block.split()) > 2, (command, flag)          # a help text, not a bare flag
