@@ -193,7 +193,7 @@ def _patch_rules(problem: Problem, disc: Discretization) -> Patch:
 def geometry(problem: Problem, disc: Discretization, options: SolverOptions = SolverOptions()) -> Geometry:
     """(n1, nd, n2) of eq. (30) after every rule of section 5.1 and of the method's layout.
 
-    FDM ignores the patches: its one copy covers the whole bar, sizes (n, 0, 0).
+    FDM and PD ignore the patches: their one copy covers the whole bar, sizes (n, 0, 0).
     """
     from .limits import check_unknowns
     if options.arithmetic == "float64":
@@ -201,7 +201,7 @@ def geometry(problem: Problem, disc: Discretization, options: SolverOptions = So
     h = disc.h
     n = _on_grid(problem.length, h, "delta", "ℓ")
     check_unknowns(n + 1, options.arithmetic, argument="delta", what=f"h = {fraction_str(h)}:")
-    if disc.method == "FDM":
+    if disc.method in words.WHOLE_BAR:
         sizes = (n, 0, 0)
     else:
         p = _patch_rules(problem, disc)
@@ -230,7 +230,7 @@ def _resources(disc: Discretization, options: SolverOptions, unknowns: int, nd: 
     what = f"{disc.method} with δ = {fraction_str(disc.delta)}, m = {disc.m}:"
     check_memory(unknowns, band, band, options.arithmetic, options.delta_method, what=what)
     if options.arithmetic != "float64":
-        pd_nodes = nd + 2 * disc.m + 1 if disc.method != "FDM" else 0
+        pd_nodes = {"FDM": 0, "PD": unknowns}.get(disc.method, nd + 2 * disc.m + 1)
         check_cost(disc.method, unknowns, pd_nodes, disc.m, options.arithmetic, options.dps, what=what)
 
 

@@ -5,7 +5,8 @@ ends — ``pdcouple solve --json`` prints it, ``pdcouple run`` lists it under th
 ``delta_max``, ``relative_error``, ``delta`` and ``solution``. Every key is present in every
 record; a key that does not apply is null (``variant`` for methods without variants, the exact
 strings outside exact arithmetic, v_max and E_r where no closed form exists or none was asked
-for). ``delta`` is always the horizon δ as an exact string; the Δ(x) profile, when asked for,
+for; ``a``, ``b`` and ``patches`` (a list of [a, b] exact strings) for FDM and PD, which have no
+patch: ``patches`` is then the empty list). ``delta`` is always the horizon δ as an exact string; the Δ(x) profile, when asked for,
 is ``profile`` beside the grid ``x``.
 
 Validity: ``converged`` is true only when every iterative refinement the Δ depends on (the FDM
@@ -24,6 +25,7 @@ from fractions import Fraction
 
 from pdcouple.symbolic.errors import InputError
 from pdcouple.symbolic.numbers import fraction_str
+from pdcouple.symbolic.vocabulary import WHOLE_BAR
 
 
 def _exact(value) -> str | None:
@@ -41,7 +43,7 @@ def case_record(solved, me=None, relative=None, profile: str | None = None) -> d
     """
     p, d, o = solved.problem, solved.disc, solved.options
     exact = o.arithmetic == "exact"
-    patches = [[fraction_str(q.a), fraction_str(q.b)] for q in p.patches]
+    patches = [] if d.method in WHOLE_BAR else [[fraction_str(q.a), fraction_str(q.b)] for q in p.patches]
     record = {
         "method": d.method, "bc": p.bc, "right": p.right, "variant": d.variant,
         "delta": fraction_str(d.delta), "m": d.m, "h": float(d.h), "h_exact": fraction_str(d.h),

@@ -58,12 +58,14 @@ install_finder()
 # machine) as (m, seconds): the estimate interpolates them on log–log axes and extrapolates with the
 # last slope. MDCM and MSCM grow like m^1.3 (2m + 1 slices; the header's Taylor error term of the
 # m-point trapezoid, whose centre weight has a denominator of about 0.43 m digits); VHCM like m^3
-# and faster (m stencils with their error terms, an (m + 1) × (2m + 1) table). FDM has no m.
+# and faster (m stencils with their error terms, an (m + 1) × (2m + 1) table); PD has VHCM's family of
+# stencils and table, and is taken to cost the same. FDM has no m.
 GENERATION_TIMES = {
     "FDM": ((1, 0.01),),
     "MDCM": ((1, 0.01), (128, 0.05), (512, 0.62), (2048, 2.49), (8192, 15.3)),
     "MSCM": ((1, 0.02), (128, 0.06), (512, 0.47), (2048, 2.87), (8192, 18.8)),
     "VHCM": ((1, 0.02), (32, 0.09), (64, 0.40), (128, 1.38), (192, 3.31), (256, 6.89), (320, 16.3), (384, 37.6)),
+    "PD": ((1, 0.02), (32, 0.09), (64, 0.40), (128, 1.38), (192, 3.31), (256, 6.89), (320, 16.3), (384, 37.6)),
 }
 GENERATION_BUDGET = 15.0   # seconds on the reference machine: the most one kernel may cost to generate
 
@@ -116,7 +118,7 @@ def generate(method: str, bc: str, m: int, variant: str = "text", cached: bool |
 
 
 def shipped_layouts():
-    """The kernels committed under numeric/_generated: FDM, and every method and variant for m = 1..8."""
+    """The kernels committed under numeric/_generated: FDM, and every other method and variant for m = 1..8."""
     for bc in BCS:
         yield build_layout("FDM", bc, 1)
         for method in METHODS[1:]:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .layouts import Layout, Term, size_rules
+from .layouts import ANCHOR_CODE, Layout, Term, size_rules
 from .provenance import GENERATOR, VERSION, expected_signature, generator_digest
 
 __all__ = ["GENERATOR", "VERSION", "SCALE_NAMES", "Slice", "ClipOp", "FamilyOp", "RhsOp", "BlockSpec", "KernelSpec",
@@ -90,7 +90,8 @@ class ClipOp:
 
 @dataclass(frozen=True)
 class FamilyOp:
-    """Variable-horizon rows (VHCM): V[table[q(k), o + m]] on diagonal diag(o), q(k) = min(k - n1, m, n1 + nd - k)."""
+    """Variable-horizon rows (VHCM, PD): V[table[q(k), o + m]] on diagonal diag(o), q(k) = min(k - lo, m, hi - k)
+    with ``ends`` = (lo, hi) as index code: (n1, n1 + nd) for VHCM, (0, n) for PD."""
 
     row: tuple[int, int, int, int]
     first: tuple[int, int, int, int]
@@ -98,6 +99,7 @@ class FamilyOp:
     col: tuple[int, int, int, int]
     table: tuple[tuple[int, ...], ...]
     label: str = ""
+    ends: tuple[str, str] = ("n1", "n1 + nd")
 
 
 @dataclass(frozen=True)
@@ -179,7 +181,8 @@ def describe(layout: Layout) -> KernelSpec:
                 weights = [dict(zip(s.offsets, s.weights)) for s in term.family]
                 ids = tuple(tuple(coef_id(term.factor * w[o], scale) if o in w else -1 for o in range(-m, m + 1))
                             for w in weights)
-                family = FamilyOp(row, first, count, col0, ((-1,) * (2 * m + 1),) + ids, term_label(term))
+                family = FamilyOp(row, first, count, col0, ((-1,) * (2 * m + 1),) + ids, term_label(term),
+                                  tuple(ANCHOR_CODE[e] for e in term.ends))
                 diags.extend(diag_base[3] - o for o in range(-m, m + 1))
                 continue
             clip = None

@@ -8,8 +8,9 @@ from this data: the generated assembly code (``codegen``), the size rules that r
 short for a method (:func:`check_sizes`), and the load vector structure.
 
 Methods: FDM (the reference, eqs. 1–3), MDCM (eqs. 33–39), MSCM (eqs. 40–48, in the ``text`` and
-``published`` variants of the discretization notes) and VHCM (eqs. 50–62, node a + k h with
-horizon min(k, m) h).
+``published`` variants of the discretization notes), VHCM (eqs. 50–62, node a + k h with
+horizon min(k, m) h) and PD, peridynamics on the whole bar (extensions §4: node k with horizon
+min(k, n − k, m) h, the FDM's boundary rows at 0 and ℓ).
 """
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ from functools import lru_cache
 
 from .errors import InputError
 from .names import kernel_name
-from .vocabulary import BCS, METHODS, VARIANTS
+from .vocabulary import BCS, METHODS, VARIANTS, WHOLE_BAR
 from .stencils import Stencil, central_second, finite_difference, one_sided_first, pd_trapezoid
 
 
@@ -69,8 +70,9 @@ class Copy:
 class Term:
     """factor × coefficient × stencil, applied to ``copy`` at the row's node.
 
-    ``family`` (VHCM) replaces ``stencil`` by one stencil per node horizon q = 1..m, chosen at
-    node k by q(k) = min(k - n1, m, n1 + nd - k). With ``clip``, a row whose stencil window would
+    ``family`` (VHCM, PD) replaces ``stencil`` by one stencil per node horizon q = 1..m, chosen at
+    node k by q(k) = min(k - lo, m, hi - k) with ``ends`` = (lo, hi) the anchors the horizon
+    shrinks towards: (a, b) for VHCM, (0, ℓ) for PD. With ``clip``, a row whose stencil window would
     leave the copy (an overlap reaching an end of the bar, a = δ or b = ℓ − δ) uses the same
     number of nodes shifted into the copy: :meth:`shifted`, of the same order and degree of
     precision.
@@ -82,6 +84,7 @@ class Term:
     stencil: Stencil | None = None
     family: tuple[Stencil, ...] = ()
     clip: bool = False
+    ends: tuple[str, str] = ("a", "b")
 
     def shifted(self, shift: int) -> Stencil:
         """The stencil on the offsets moved by ``shift`` nodes (derivative still at offset 0)."""
@@ -98,7 +101,7 @@ class Term:
 
     @property
     def offset_range(self) -> tuple[int, int]:
-        """Offsets the term reaches; a family's horizon q(k) is clipped to stay inside [a, b]."""
+        """Offsets the term reaches; a family's horizon q(k) is clipped to stay inside its ends."""
         offsets = [o for s in self.stencils[:1] for o in s.offsets]
         return min(offsets), max(offsets)
 
@@ -158,7 +161,8 @@ class Layout:
             for t in r.terms:
                 for s in t.stencils:
                     lines.append(f"  term {t.copy} {t.factor} {t.coefficient} {s.derivative} "
-                                 f"{s.offsets} {tuple(str(w) for w in s.weights)} family={bool(t.family)} clip={t.clip}")
+                                 f"{s.offsets} {tuple(str(w) for w in s.weights)} family={bool(t.family)} clip={t.clip}"
+                                 + (f" ends={t.ends}" if t.family else ""))
         return "\n".join(lines)
 
 
@@ -222,6 +226,8 @@ def build_layout(method: str, bc: str, m: int, variant: str = "text") -> Layout:
         left, right = _boundary_rows(bc, "G", "G", Node("0", 1))
         copies = (Copy("G", Node("0"), Node("l"), "finite-difference displacement on [0, ℓ]"),)
         return Layout("FDM", bc, "text", m, copies, left + right)
+    if method == "PD":
+        return _pd_layout(bc, m)
 
     overlap = 0 if method == "VHCM" else m
     copies = (Copy("L", Node("0"), Node("a"), "finite-difference displacement on [0, a]"),
@@ -263,6 +269,17 @@ def build_layout(method: str, bc: str, m: int, variant: str = "text") -> Layout:
             RowBlock("displacement matching at x = b", "58", Node("b"), Node("b"), (_value("P"), _value("R", -1)), "0"),
         )
     return Layout(method, bc, variant, m, copies, left + middle + right)
+
+
+def _pd_layout(bc: str, m: int) -> Layout:
+    """PD on the whole bar (extensions §4): the FDM's boundary rows at 0 and ℓ, and at node k = 1..n−1
+    the trapezoid stencil of horizon q_k h, q_k = min(k, n − k, m), as VHCM's node stencils."""
+    family = tuple(pd_trapezoid(q) for q in range(1, m + 1))
+    copies = (Copy("G", Node("0"), Node("l"), "peridynamic displacement on [0, ℓ]"),)
+    left, right = _boundary_rows(bc, "G", "G", Node("0", 1))
+    pd = RowBlock("peridynamics with horizon min(k, n − k, m) h on the open (0, ℓ)", "ext. §4",
+                  Node("0", 1), Node("l", -1), (Term("G", -1, "K", family=family, ends=("0", "l")),), "fb")
+    return Layout("PD", bc, "text", m, copies, left + (pd,) + right[1:])
 
 
 @dataclass(frozen=True)
@@ -307,7 +324,7 @@ def size_rules(layout: Layout) -> tuple[SizeRule, ...]:
     """Every term of every non-empty row block must stay inside its copy, and b − a ≥ h."""
     copies = {c.name: c for c in layout.copies}
     rules = {}
-    if layout.method != "FDM":
+    if layout.method not in WHOLE_BAR:
         rules[((0, 1, 0), 1)] = "the interfaces must satisfy a < b"
         rules[((1, 0, 0), 1)] = "the interface a must lie inside the bar"
         rules[((0, 0, 1), 1)] = "the interface b must lie inside the bar"

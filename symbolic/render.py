@@ -170,10 +170,11 @@ def _banded(spec: KernelSpec) -> list[str]:
         if b.family:
             f = b.family
             out += [
-                f"    # {f.label}: row k uses the horizon q(k) h, q(k) = min(k - n1, M, n1 + nd - k) (eq. 54–56),",
+                f"    # {f.label}: row k uses the horizon q(k) h, q(k) = min(k - {f.ends[0]}, M, {f.ends[1]} - k) "
+                f"(eq. {b.equation}),",
                 "    # entry V[FAMILY[q(k), o + M]] on u_P at k + o, for |o| ≤ q(k) (values listed at FAMILY)",
                 f"    k = np.arange({linear_code(f.first)}, {linear_code(f.first)} + {linear_code(f.count)})",
-                "    q = np.minimum(np.minimum(k - n1, M), n1 + nd - k)",
+                f"    q = np.minimum(np.minimum(k - {f.ends[0]}, M), {f.ends[1]} - k)",
                 f"    col = k - ({linear_code(f.first)}) + {linear_code(f.col)}",
                 "    Vo = np.asarray(V, dtype=object) if not isinstance(V, np.ndarray) else V",
                 "    # rows with the full horizon q = M are one contiguous run: plain diagonal slices;",

@@ -18,7 +18,12 @@ from __future__ import annotations
 from .errors import InputError
 
 COUPLINGS = ("MDCM", "MSCM", "VHCM")
-METHODS = ("FDM",) + COUPLINGS
+# PD: peridynamics on the whole bar (extensions §4), the fine model a coupling approximates.
+NONLOCAL = ("PD",)
+METHODS = ("FDM",) + COUPLINGS + NONLOCAL
+# Methods on one copy of the whole bar, without a patch: sizes (n, 0, 0).
+WHOLE_BAR = ("FDM",) + NONLOCAL
+REFERENCES = ("FDM", "PD")
 BCS = ("mixed", "dirichlet")
 BC_ALIASES = {"mixed": "mixed", "neumann": "mixed", "dirichlet": "dirichlet"}
 VARIANTS = ("text", "published", "table3")
@@ -56,6 +61,11 @@ def bc(value) -> str:
 def variant(value) -> str:
     """A variant or the name of a variant rule (``paper``)."""
     return choose(value, VARIANTS + tuple(VARIANT_RULES), "variant")
+
+
+def reference(value) -> str:
+    """The model Δ is measured against: ``FDM`` (eq. 65) or ``PD`` (extensions §6)."""
+    return choose(value, REFERENCES, "reference")
 
 
 def delta_method(value) -> str:

@@ -101,9 +101,9 @@ def test_every_slice_comment_states_its_entry(path):
         i = int(i)
         assert value == Fraction(*mod.EXACT[i]) and scale == PRETTY[mod.SCALES[mod.SCALE_OF[i]]], line
         assert value == (-1 if sign else 1) * Fraction(weight or 1), line
-        assert block is not None and re.match(r"    # eq\. [0-9]", block)
+        assert block is not None and re.match(r"    # eq\. ([0-9]|ext\. §)", block)
         checked += 1
-    assert checked >= 5
+    assert checked >= (2 if mod.METHOD == "PD" and mod.BC == "dirichlet" else 5)
 
 
 @pytest.mark.parametrize("name", ["mscm_published_mixed_m4", "vhcm_dirichlet_m3", "mscm_text_dirichlet_m1"])
