@@ -123,7 +123,7 @@ def _pieces(pieces):
 
 def _fig10(axes, s, b, values):
     for ax, p in zip(axes, s.problems):
-        ref = values[b.reference_key(p.bc, p.solution, s.fixed_delta / s.fixed_m)]
+        ref = values[b.reference_key(p.bc, p.solution, s.fixed_delta / s.fixed_m, s.fixed_m)]
         x = _floats(ref.data.x)
         ax.plot(x, _floats(ref.data.u), color="k", lw=0.9, label="exact")
         stride = len(s.methods)

@@ -3,7 +3,7 @@
 ==================  ========================================================  ==========================
 kind                parameters                                                needs
 ==================  ========================================================  ==========================
-reference           bc, solution, h, arithmetic                               –  (FDM solve, shared)
+reference           bc, solution, h, arithmetic, reference, m (PD only)       –  (FDM or PD solve, shared)
 solve               method, variant, bc, solution, delta, m, arithmetic,      reference
                     delta_method, kappa_factor
 v_max               bc, solution, delta, horizon                              –  (symbolic only)
@@ -29,13 +29,14 @@ from .products import key, register
 
 
 def _solved_reference(k, ctx):
-    return [ctx.reference_key(k["bc"], k["solution"], k["delta"] / k["m"])]
+    return [ctx.reference_key(k["bc"], k["solution"], k["delta"] / k["m"], k["m"])]
 
 
 @register("reference", weight=lambda k, ctx: float(ctx.scene.length / k["h"]))
 def _reference(k, ctx, values):
     from .pipeline import solve_reference
-    return solve_reference(ctx.scene.problem(k["bc"], k["solution"]), k["h"], ctx.scene.options, ctx.progress)
+    return solve_reference(ctx.scene.problem(k["bc"], k["solution"]), k["h"], ctx.scene.options, ctx.progress,
+                           k["m"])
 
 
 def _solve_weight(k, ctx):

@@ -10,7 +10,8 @@ the Python API) from its own input and checked here, in one place each:
   code path; the coupled kernels of section 5 couple one patch.
 * :class:`Discretization` — the method (FDM, MDCM, MSCM, VHCM), the MSCM variant (None for the
   other methods), the horizon δ, m = δ/h and the κ scaling of section 6.3.
-* :class:`SolverOptions` — float64, exact or mpmath arithmetic, and the Δ method in float64.
+* :class:`SolverOptions` — float64, exact or mpmath arithmetic, the Δ method in float64, and the
+  reference Δ is measured against: the FDM solution (eq. 65) or the whole-bar PD one (extensions §6).
 
 Every value inside is exact (``fractions.Fraction``). Errors are
 :class:`~pdcouple.symbolic.errors.InputError` naming the *field* (``a``, ``delta``, ``method``, …);
@@ -81,6 +82,7 @@ class SolverOptions:
     arithmetic: str = "float64"
     dps: int = words.DEFAULT_DPS
     delta_method: str = "stable"
+    reference: str = "FDM"
 
     @property
     def name(self) -> str:
@@ -149,9 +151,10 @@ def make_discretization(*, method, delta, m, variant=None, kappa_factor=1) -> Di
                           kappa_factor=_rational(kappa_factor, "kappa_factor"))
 
 
-def make_options(*, arithmetic="float64", delta_method="stable") -> SolverOptions:
+def make_options(*, arithmetic="float64", delta_method="stable", reference="FDM") -> SolverOptions:
     name, dps = words.arithmetic(arithmetic)
-    return SolverOptions(arithmetic=name, dps=dps or words.DEFAULT_DPS, delta_method=words.delta_method(delta_method))
+    return SolverOptions(arithmetic=name, dps=dps or words.DEFAULT_DPS, delta_method=words.delta_method(delta_method),
+                         reference=words.reference(reference))
 
 
 def _on_grid(value: Fraction, h: Fraction, field_name: str, name: str) -> int:
@@ -260,12 +263,12 @@ class Case:
 
 
 def make_case(*, method, delta, m, length=3, a=1, b=2, bc="mixed", solution="x**4", E=1, variant=None,
-              arithmetic="float64", delta_method="stable", kappa_factor=1, patches=None) -> Case:
+              arithmetic="float64", delta_method="stable", kappa_factor=1, patches=None, reference="FDM") -> Case:
     """A checked :class:`Case` from keyword arguments (exact values or strings that parse)."""
     if patches is not None:
         a = b = None
     problem = make_problem(length=length, bc=bc, E=E, solution=solution, a=a, b=b, patches=patches)
     disc = make_discretization(method=method, delta=delta, m=m, variant=variant, kappa_factor=kappa_factor)
-    options = make_options(arithmetic=arithmetic, delta_method=delta_method)
+    options = make_options(arithmetic=arithmetic, delta_method=delta_method, reference=reference)
     geometry(problem, disc, options)
     return Case(problem=problem, disc=disc, options=options)

@@ -56,6 +56,8 @@ SOLVE_OPTIONS = (
     Option("--variant", "variant", "MSCM discretization: text, published, or paper (text for m < 4, published "
            "for m ≥ 4, as the paper's tables)", "text", words.variant),
     Option("--arithmetic", "arithmetic", "float64, exact or mpmath:DIGITS", "float64", lambda t: t),
+    Option("--reference", "reference", "what Δ is measured against: FDM (the local model, eq. 65) or PD (the "
+           "whole-bar peridynamic model of the same δ and m)", "FDM", words.reference),
     Option("--delta-method", "delta_method", "float64 Δ: stable (correction solve with refinement) or naive "
            "(subtract two solves)", "stable", words.delta_method),
 )

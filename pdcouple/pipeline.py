@@ -1,8 +1,11 @@
 """One (problem, discretization, options) solved end to end: Δ(x) (eq. 65), Δ_max (eq. 66), the error.
 
-:func:`solve_reference` solves the FDM reference of a problem on one grid (shared by every method
-on that grid, whatever δ and m); :func:`run` solves the coupled system and computes
-Δ = u_CM − u_FDM, its signed maximum and max |u_CM − u|, timing each stage.
+:func:`solve_reference` solves the reference of a problem on one grid: the FDM solution (shared by
+every method on that grid, whatever δ and m) or, with ``options.reference = "PD"``, the whole-bar
+peridynamic one of horizon δ = m h (extensions §4, §6; shared by the methods with the same h and m);
+:func:`run` solves the method's system and computes Δ = u_method − u_reference on the grid nodes,
+its signed maximum and max |u_method − u|, timing each stage. The cancellation-safe Δ below works
+against either reference: P copies the reference's grid values onto the method's copies.
 
 In float64 Δ is computed by default by the cancellation-safe path (``delta_method = "stable"``,
 :mod:`pdcouple.numeric.delta`): the FDM reference is refined to double-double accuracy and the
@@ -103,9 +106,18 @@ class Reference:
         return f"Reference(sizes={self.geometry.sizes}, refined={self.refined})"
 
 
-def solve_reference(problem: Problem, h: Fraction, options: SolverOptions, progress=None) -> Reference:
-    """The FDM solution of ``problem`` on the grid of spacing ``h``."""
-    disc = Discretization(method="FDM", delta=h, m=1)
+def reference_discretization(h: Fraction, options: SolverOptions, m: int = 1) -> Discretization:
+    """The reference's discretization on the grid of spacing ``h``: FDM, or PD with m = δ/h (its horizon
+    is the method's δ = m h, extensions §4)."""
+    if options.reference == "PD":
+        return Discretization(method="PD", delta=h * m, m=m)
+    return Discretization(method="FDM", delta=h, m=1)
+
+
+def solve_reference(problem: Problem, h: Fraction, options: SolverOptions, progress=None, m: int = 1) -> Reference:
+    """The reference solution of ``problem`` on the grid of spacing ``h`` (``options.reference``:
+    FDM, or PD with horizon m h)."""
+    disc = reference_discretization(h, options, m)
     geo = geometry(problem, disc, options)
     timings: dict = {}
     with precision(options):
@@ -194,7 +206,7 @@ def run(problem: Problem, disc: Discretization, options: SolverOptions, referenc
     geo = geometry(problem, disc, options)
     timings: dict = {}
     if reference is None:
-        reference = solve_reference(problem, disc.h, options, progress)
+        reference = solve_reference(problem, disc.h, options, progress, disc.m)
         timings.update({f"reference_{k}": v for k, v in reference.timings.items()})
     info = None
     stable_path = options.arithmetic == "float64" and options.delta_method == "stable"

@@ -73,8 +73,12 @@ class Context:
                    delta=delta, m=m, arithmetic=s.options.name, delta_method=s.options.delta_method,
                    kappa_factor=kappa_factor)
 
-    def reference_key(self, bc, solution, h) -> Key:
-        return key("reference", bc=bc, solution=solution, h=h, arithmetic=self.scene.options.name)
+    def reference_key(self, bc, solution, h, m=1) -> Key:
+        """The reference on the grid h: FDM (any m), or PD of horizon m h."""
+        options = self.scene.options
+        m = m if options.reference == "PD" else 1
+        return key("reference", bc=bc, solution=solution, h=h, arithmetic=options.name, reference=options.reference,
+                   m=m)
 
     def vmax_key(self, method, problem, delta) -> Key | None:
         """The v_max product matching the method's horizon profile; None where no closed form exists."""

@@ -51,7 +51,7 @@ def case_record(solved, me=None, relative=None, profile: str | None = None) -> d
         "b": patches[0][1] if patches else None, "patches": patches,
         "E": fraction_str(p.E), "solution": p.solution, "arithmetic": o.name,
         "delta_method": o.delta_method if o.arithmetic == "float64" else None,
-        "kappa_factor": fraction_str(d.kappa_factor), "reference": "FDM",
+        "kappa_factor": fraction_str(d.kappa_factor), "reference": o.reference,
         "dofs": solved.dofs,
         "delta_max": _float(solved.delta_max),
         "x_at_delta_max": float(solved.x_at_delta_max),

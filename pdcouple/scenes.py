@@ -40,7 +40,7 @@ SCHEMA = {
                  "m": ("int_list", True)},
     "methods": {"use": ("method_list", False), "variant": ("variant_rule", False),
                 "mscm_variant": ("variant_rule", False), "arithmetic": ("str", False),
-                "delta_method": ("str", False)},
+                "delta_method": ("str", False), "reference": ("str", False)},
     "output": {"want": ("output_list", True)},
     "study": {"fixed_m": ("int", False), "fixed_delta": ("rational", False)},
     "kappa": {"c": ("rational_list", False), "c_min": ("rational", False), "c_max": ("rational", False),
@@ -313,7 +313,7 @@ def _check_geometry(check: _Checker, scene: Scene) -> None:
 
 def _options(check: _Checker, methods: dict) -> model.SolverOptions:
     values = {}
-    for key, default in (("arithmetic", "float64"), ("delta_method", "stable")):
+    for key, default in (("arithmetic", "float64"), ("delta_method", "stable"), ("reference", "FDM")):
         text = methods.get(key, default)
         if not isinstance(text, str):
             check.fail("methods", key, text, "must be a string")
@@ -321,7 +321,7 @@ def _options(check: _Checker, methods: dict) -> model.SolverOptions:
     try:
         return model.make_options(**values)
     except InputError as exc:
-        key = "arithmetic" if exc.argument == "arithmetic" else "delta_method"
+        key = exc.argument if exc.argument in values else "delta_method"
         check.fail("methods", key, values[key], exc.rule)
 
 

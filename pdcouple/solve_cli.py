@@ -23,7 +23,8 @@ def scene_from_options(values: dict):
     raw = parse_options(values)
     problem = model.make_problem(length=raw["length"], bc=raw["bc"], E=raw["E"], solution=raw["solution"],
                                  a=raw["a"], b=raw["b"])
-    options = model.make_options(arithmetic=raw["arithmetic"], delta_method=raw["delta_method"])
+    options = model.make_options(arithmetic=raw["arithmetic"], delta_method=raw["delta_method"],
+                                 reference=raw["reference"])
     man = manufactured_solution(problem.solution, problem.E)
     if options.arithmetic == "exact":
         man.exact(man.fb, "arithmetic")

@@ -31,6 +31,7 @@ FIELDS = {
     "variant": ("--variant", "methods", "variant"),
     "arithmetic": ("--arithmetic", "methods", "arithmetic"),
     "delta_method": ("--delta-method", "methods", "delta_method"),
+    "reference": ("--reference", "methods", "reference"),
     "kappa_factor": ("--kappa-factor", "kappa", "c"),
 }
 
