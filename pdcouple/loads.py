@@ -1,11 +1,15 @@
-"""The data of a problem at the grid nodes: f_b, g, u(0), u(ℓ) and u, in the run's arithmetic.
+"""The data of a problem at the grid nodes: E, f_b, g, u(0), u(ℓ) and u, in the run's arithmetic.
 
-The manufactured solution u(x) is parsed and differentiated once (:func:`manufactured_solution`,
-cached; f_b = −E u″ and g = E u′(ℓ), eqs. 1–3, from :mod:`pdcouple.symbolic.manufactured`) and
-evaluated at the nodes x_k = k h in float64, exact rationals or mpmath (:func:`nodal_data`).
-Values that are not finite real numbers at the nodes are refused with one
-:class:`~pdcouple.symbolic.errors.InputError` naming the ``solution`` field; floating-point
-warnings are silenced while evaluating, since the check reports them.
+A manufactured solution u(x) is parsed and differentiated once (:func:`manufactured_solution`,
+cached; f_b = −(E u′)′ and g = E(ℓ) u′(ℓ), eqs. 1–3 and extensions §1, from
+:mod:`pdcouple.symbolic.manufactured`); a given load (extensions §2) is the body force f_b(x) with
+the traction g, u(0) = 0 and u(ℓ) = 0, and no u (:func:`given_load`). Either is evaluated at the
+nodes x_k = k h in float64, exact rationals or mpmath (:func:`nodal_data`), with the nodal moduli
+E_k = E(x_k) when E varies (:func:`nodal_modulus`; in float64 also as double-doubles rounded from a
+40-digit evaluation, for the exact matrix of the refinement's residuals). Values that are not
+finite real numbers at the nodes are refused with one :class:`~pdcouple.symbolic.errors.InputError`
+naming the field (``solution``, ``body_force`` or ``E``); floating-point warnings are silenced
+while evaluating, since the check reports them.
 """
 from __future__ import annotations
 
@@ -20,26 +24,63 @@ from pdcouple.symbolic.errors import InputError
 
 from .model import Problem, SolverOptions
 
+# Digits of the evaluation a float64 run rounds its nodal E_k from (to double-double: 32 digits).
+MODULUS_DIGITS = 40
 
-@lru_cache(maxsize=64)
-def manufactured_solution(solution: str, E: Fraction):
-    """The parsed manufactured solution with f_b and g (symbolic.manufactured), cached.
 
-    Failures inside sympy on extreme literals (e.g. ``1e99999``: Python's limit on integer string
-    conversion) and complex-valued solutions (``sqrt(-1)*x``) become one InputError.
-    """
-    from pdcouple.symbolic.manufactured import manufactured
-    import sympy
+def guarded(function, argument: str, *args):
+    """``function(*args)``, with failures inside sympy on extreme input (e.g. ``1e99999``: Python's
+    limit on integer string conversion) turned into one InputError naming ``argument``."""
     try:
-        man = manufactured(solution, E, "solution")
-        complex_valued = man.u.has(sympy.I)
+        return function(*args)
     except InputError:
         raise
-    except (ValueError, OverflowError, RecursionError, MemoryError, TypeError) as exc:
-        raise InputError("solution", f"cannot be handled: {type(exc).__name__}: {str(exc)[:120]}") from None
-    if complex_valued:
+    except (ValueError, OverflowError, RecursionError, MemoryError, TypeError, ZeroDivisionError) as exc:
+        raise InputError(argument, f"cannot be handled: {type(exc).__name__}: {str(exc)[:120]}") from None
+
+
+@lru_cache(maxsize=64)
+def manufactured_solution(solution: str, E: Fraction | str = Fraction(1)):
+    """The parsed manufactured solution with f_b and g (symbolic.manufactured), cached; complex-valued
+    solutions (``sqrt(-1)*x``) are refused."""
+    from pdcouple.symbolic.manufactured import manufactured
+    import sympy
+    man = guarded(manufactured, "solution", solution, E, "solution")
+    if man.u.has(sympy.I):
         raise InputError("solution", f"{solution!r} is complex-valued; the displacement must be real")
     return man
+
+
+@lru_cache(maxsize=64)
+def given_load(body_force: str):
+    """The parsed body force of a given load (symbolic.manufactured.Load), cached."""
+    from pdcouple.symbolic.manufactured import given_load as parse
+    import sympy
+    load = guarded(parse, "body_force", body_force)
+    if load.fb.has(sympy.I):
+        raise InputError("body_force", f"{body_force!r} is complex-valued; the load must be real")
+    return load
+
+
+@lru_cache(maxsize=64)
+def _modulus_expr(E: str):
+    from pdcouple.symbolic.expressions import parse_expression
+    return guarded(parse_expression, "E", E, "E")
+
+
+def problem_data(problem: Problem):
+    """The symbolic data of a problem: its manufactured solution, or its given load."""
+    if problem.given_load:
+        return given_load(problem.body_force)
+    return manufactured_solution(problem.solution, problem.E)
+
+
+def check_exact(problem: Problem, argument: str = "arithmetic") -> None:
+    """InputError(argument) unless the problem's data can be evaluated in exact rationals."""
+    data = problem_data(problem)
+    data.exact(data.fb, argument)
+    if problem.constant_E is None:
+        data.exact(_modulus_expr(problem.E), argument)
 
 
 def precision(options: SolverOptions):
@@ -52,63 +93,134 @@ def precision(options: SolverOptions):
 
 @dataclass
 class NodalData:
-    """Nodes, f_b at the nodes, g, u(0), u(ℓ) and u at the nodes, in the run's arithmetic."""
+    """Nodes, f_b at the nodes, g, u(0), u(ℓ) and u at the nodes (None for a given load), in the run's
+    arithmetic; ``E`` the constant modulus (a Fraction) or the nodal E_k, and ``E_dd`` the E_k as
+    double-doubles (hi, lo) in float64 when E varies (else None)."""
 
     x: np.ndarray
     fb: np.ndarray
     g: object
     u0: object
     ul: object
-    u: np.ndarray
+    u: np.ndarray | None
+    E: object = Fraction(1)
+    E_dd: tuple | None = None
+
+
+def nodal_modulus(problem: Problem, h: Fraction, n: int, options: SolverOptions):
+    """(E, E_dd): the constant E (a Fraction) and None, or E_k = E(x_k), k = 0..n, in the run's arithmetic
+    and, in float64, as double-doubles rounded from a :data:`MODULUS_DIGITS`-digit evaluation."""
+    if problem.constant_E is not None:
+        return problem.constant_E, None
+    import mpmath
+    from pdcouple.symbolic.manufactured import _Evaluators
+    expr = _modulus_expr(problem.E)
+    evaluators = _Evaluators()
+    evaluators.text = problem.E
+    if options.arithmetic == "exact":
+        f = evaluators.exact(expr, "arithmetic")
+        values = np.array([f(k * h) for k in range(n + 1)], dtype=object)
+        bad = [k for k, v in enumerate(values) if not v > 0]
+    else:
+        digits = MODULUS_DIGITS if options.arithmetic == "float64" else options.dps
+        f = evaluators.mpmath(expr)
+        with mpmath.workdps(digits):
+            step = mpmath.mpf(h.numerator) / h.denominator
+            exact_values = [f(k * step) for k in range(n + 1)]
+            bad = [k for k, v in enumerate(exact_values)
+                   if not (isinstance(v, mpmath.mpf) and mpmath.isfinite(v) and v > 0)]
+            if not bad and options.arithmetic == "float64":
+                hi = np.array([float(v) for v in exact_values])
+                lo = np.array([float(v - mpmath.mpf(float(v))) for v in exact_values])
+        if not bad and options.arithmetic == "float64":
+            values = hi
+        elif not bad:
+            values = np.array(exact_values, dtype=object)
+    if bad:
+        raise InputError("E", f"E(x) = {problem.E} must be positive and finite at every node; it is not at "
+                              f"x = {bad[0] * h}")
+    if options.arithmetic == "float64":
+        if not np.all(np.isfinite(values)):
+            raise InputError("E", f"E(x) = {problem.E} exceeds the float64 range on this bar")
+        return values, (hi, lo)
+    return values, None
 
 
 def nodal_data(problem: Problem, h: Fraction, n: int, options: SolverOptions) -> NodalData:
-    """f_b, g, u(0), u(ℓ) and u at the nodes 0..n, checked finite."""
+    """E, f_b, g, u(0), u(ℓ) and u at the nodes 0..n, checked finite."""
+    field = "body_force" if problem.given_load else "solution"
+    text = problem.body_force if problem.given_load else problem.solution
+    E, E_dd = guarded(nodal_modulus, "E", problem, h, n, options)
     try:
         with np.errstate(all="ignore"):
-            return _finite(problem, options, _evaluate(problem, h, n, options))
+            data = _finite(field, text, options, _evaluate(problem, h, n, options))
     except InputError:
         raise
     except (ZeroDivisionError, OverflowError, ValueError, TypeError) as exc:
         detail = f": {str(exc)[:120]}" if str(exc) else ""
-        raise InputError("solution", f"{problem.solution!r} cannot be evaluated at the nodes "
-                                     f"({type(exc).__name__}{detail})") from None
-
-
-def _finite(problem: Problem, options: SolverOptions, data: NodalData) -> NodalData:
-    """Refuse data that are not finite real numbers at the nodes (e.g. 1/x at 0, exp(1000 x))."""
-    if options.arithmetic == "float64":
-        values = np.concatenate((data.fb, data.u, [data.g, data.u0, data.ul]))
-        bad = ~np.isfinite(values)
-        if bad.any():
-            raise InputError("solution", f"{problem.solution!r} gives non-finite values in float64 at "
-                                         f"{int(bad.sum())} of the nodes or boundary data "
-                                         "(try arithmetic mpmath:50 or another solution)")
-    elif options.arithmetic == "mpmath":
-        import mpmath
-        for value in (*data.fb, *data.u, data.g, data.u0, data.ul):
-            if not (isinstance(value, mpmath.mpf) and mpmath.isfinite(value)):
-                raise InputError("solution", f"{problem.solution!r} is not a finite real number at every node")
+        raise InputError(field, f"{text!r} cannot be evaluated at the nodes "
+                                f"({type(exc).__name__}{detail})") from None
+    data.E, data.E_dd = E, E_dd
     return data
 
 
+def _finite(field: str, text: str, options: SolverOptions, data: NodalData) -> NodalData:
+    """Refuse data that are not finite real numbers at the nodes (e.g. 1/x at 0, exp(1000 x))."""
+    u = data.u if data.u is not None else []
+    if options.arithmetic == "float64":
+        values = np.concatenate((data.fb, u, [data.g, data.u0, data.ul]))
+        bad = ~np.isfinite(values)
+        if bad.any():
+            raise InputError(field, f"{text!r} gives non-finite values in float64 at "
+                                    f"{int(bad.sum())} of the nodes or boundary data "
+                                    "(try arithmetic mpmath:50 or other data)")
+    elif options.arithmetic == "mpmath":
+        import mpmath
+        for value in (*data.fb, *u, data.g, data.u0, data.ul):
+            if not (isinstance(value, mpmath.mpf) and mpmath.isfinite(value)):
+                raise InputError(field, f"{text!r} is not a finite real number at every node")
+    return data
+
+
+def _converter(options: SolverOptions):
+    if options.arithmetic == "exact":
+        return lambda t: t
+    import mpmath
+    return lambda t: mpmath.mpf(t.numerator) / t.denominator
+
+
+def _load(problem: Problem, h: Fraction, n: int, options: SolverOptions) -> NodalData:
+    """A given load: f_b at the nodes, g the traction (mixed), u(0) = u(ℓ) = 0 (extensions §2)."""
+    load = given_load(problem.body_force)
+    g = problem.traction if problem.bc == "mixed" else Fraction(0)
+    if options.arithmetic == "float64":
+        xs = np.arange(n + 1) * float(h)
+        return NodalData(xs, load.numpy(load.fb)(xs), float(g), 0.0, 0.0, None)
+    conv = _converter(options)
+    ff = load.exact(load.fb) if options.arithmetic == "exact" else load.mpmath(load.fb)
+    xs = np.array([conv(k * h) for k in range(n + 1)], dtype=object)
+    return NodalData(xs, np.array([ff(t) for t in xs], dtype=object), conv(g), conv(Fraction(0)),
+                     conv(Fraction(0)), None)
+
+
 def _evaluate(problem: Problem, h: Fraction, n: int, options: SolverOptions) -> NodalData:
+    if problem.given_load:
+        return _load(problem, h, n, options)
     man = manufactured_solution(problem.solution, problem.E)
-    E, length = problem.E, problem.length
+    E, length = problem.constant_E, problem.length
     if options.arithmetic == "float64":
         xs = np.arange(n + 1) * float(h)
         fu, ff, fd = man.numpy(man.u), man.numpy(man.fb), man.numpy(man.du)
         ends = np.array([0.0, float(length)])
         u_ends = fu(ends)
-        return NodalData(xs, ff(xs), float(E) * float(fd(ends[1:])[0]), float(u_ends[0]), float(u_ends[1]), fu(xs))
+        g = float(E) * float(fd(ends[1:])[0]) if E is not None else float(man.numpy(man.flux)(ends[1:])[0])
+        return NodalData(xs, ff(xs), g, float(u_ends[0]), float(u_ends[1]), fu(xs))
     if options.arithmetic == "exact":
-        fu, ff, fd = man.exact(man.u), man.exact(man.fb), man.exact(man.du)
-        conv = lambda t: t
+        fu, ff, fd = man.exact(man.u), man.exact(man.fb), man.exact(man.flux)
     else:
-        import mpmath
-        fu, ff, fd = man.mpmath(man.u), man.mpmath(man.fb), man.mpmath(man.du)
-        conv = lambda t: mpmath.mpf(t.numerator) / t.denominator
+        fu, ff, fd = man.mpmath(man.u), man.mpmath(man.fb), man.mpmath(man.flux)
+    conv = _converter(options)
     xs = np.array([conv(k * h) for k in range(n + 1)], dtype=object)
     L = conv(length)
-    return NodalData(xs, np.array([ff(t) for t in xs], dtype=object), conv(E) * fd(L), fu(conv(Fraction(0))), fu(L),
+    return NodalData(xs, np.array([ff(t) for t in xs], dtype=object), fd(L), fu(conv(Fraction(0))), fu(L),
                      np.array([fu(t) for t in xs], dtype=object))

@@ -3,8 +3,11 @@
 Three small frozen, keyword-only dataclasses, built by every front end (CLI flags, scene files,
 the Python API) from its own input and checked here, in one place each:
 
-* :class:`Problem` — the bar [0, ℓ], its modulus E, the manufactured solution u(x) (f_b = −E u″
-  and g = E u′(ℓ) follow, eqs. 1–3), the boundary conditions (``mixed``: u(0) given and the
+* :class:`Problem` — the bar [0, ℓ], its modulus E (a positive rational, or an expression E(x)
+  positive and finite on the closed bar, extensions §1), the manufactured solution u(x) (f_b =
+  −(E u′)′ and g = E(ℓ) u′(ℓ) follow, eqs. 1–3) or instead a given body force f_b(x) with the
+  traction g (mixed) and u(0) = 0, u(ℓ) = 0 (extensions §2; then no exact solution exists), the
+  boundary conditions (``mixed``: u(0) given and the
   traction at ℓ; ``dirichlet``: u(0) and u(ℓ) given) and the nonlocal patches (a, b) where
   peridynamics is wanted. The patches are a tuple so that several patches are data, not a new
   code path; the coupled kernels of section 5 couple one patch.
@@ -46,13 +49,25 @@ class Patch:
 class Problem:
     length: Fraction
     bc: str = "mixed"
-    E: Fraction = Fraction(1)
-    solution: str = "x**4"
+    E: Fraction | str = Fraction(1)
+    solution: str | None = "x**4"
     patches: tuple[Patch, ...] = ()
+    body_force: str | None = None
+    traction: Fraction = Fraction(0)
 
     @property
     def right(self) -> str:
         return words.right_end(self.bc)
+
+    @property
+    def constant_E(self) -> Fraction | None:
+        """E when it is a constant, None when it is an expression of x."""
+        return self.E if isinstance(self.E, Fraction) else None
+
+    @property
+    def given_load(self) -> bool:
+        """A body force is given (extensions §2): no exact solution to compare with."""
+        return self.body_force is not None
 
     @property
     def patch(self) -> Patch:
@@ -125,8 +140,27 @@ def _integer(value, name: str) -> int:
     return parse_int(text, name, minimum=1, maximum=MAX_M)
 
 
-def make_problem(*, length, bc="mixed", E=1, solution="x**4", patches=None, a=None, b=None) -> Problem:
-    """A :class:`Problem` from exact values or strings that parse ('3', '1/8'); ``a``/``b`` give one patch."""
+def _modulus(E, length: Fraction) -> Fraction | str:
+    """A positive rational, or the text of an expression E(x) checked positive and finite on [0, ℓ]."""
+    if isinstance(E, str):
+        try:
+            return parse_positive(E, "E")
+        except InputError:
+            if E.strip() and all(c.isdigit() or c in " ./+-eE" for c in E.strip()):
+                raise
+        from pdcouple.symbolic.manufactured import modulus
+        from .loads import guarded
+        guarded(modulus, "E", E, length)
+        return E.strip()
+    return _rational(E, "E", positive=True)
+
+
+def make_problem(*, length, bc="mixed", E=1, solution=None, patches=None, a=None, b=None, body_force=None,
+                 traction=None) -> Problem:
+    """A :class:`Problem` from exact values or strings that parse ('3', '1/8'); ``a``/``b`` give one patch.
+
+    ``solution`` (default ``x**4``) or ``body_force`` (with ``traction`` for the mixed problem, default 0),
+    not both. ``E`` may be an expression of x."""
     if patches is None:
         patches = () if a is None and b is None else ((a, b),)
     elif a is not None or b is not None:
@@ -135,10 +169,24 @@ def make_problem(*, length, bc="mixed", E=1, solution="x**4", patches=None, a=No
     for item in patches:
         pa, pb = (item.a, item.b) if isinstance(item, Patch) else item
         items.append(Patch(a=_rational(pa, "a"), b=_rational(pb, "b")))
-    if not isinstance(solution, str):
-        raise InputError("solution", f"must be an expression string such as 'x**4', got {solution!r}")
-    return Problem(length=_rational(length, "length", positive=True), bc=words.bc(bc),
-                   E=_rational(E, "E", positive=True), solution=solution, patches=tuple(items))
+    if solution is not None and body_force is not None:
+        raise InputError("body_force", "a manufactured solution and a given load exclude each other: give one")
+    if body_force is None:
+        solution = "x**4" if solution is None else solution
+        if not isinstance(solution, str):
+            raise InputError("solution", f"must be an expression string such as 'x**4', got {solution!r}")
+        if traction is not None:
+            raise InputError("traction", "goes with a given load; with a manufactured solution g = E(ℓ) u′(ℓ)")
+    elif not isinstance(body_force, str):
+        raise InputError("body_force", f"must be an expression string such as '1', got {body_force!r}")
+    bc = words.bc(bc)
+    traction = Fraction(0) if traction is None else _rational(traction, "traction")
+    if traction and bc != "mixed":
+        raise InputError("traction", "applies to the mixed problem (a traction at ℓ); the Dirichlet problem has "
+                                     "u(ℓ) = 0")
+    length = _rational(length, "length", positive=True)
+    return Problem(length=length, bc=bc, E=_modulus(E, length), solution=solution, patches=tuple(items),
+                   body_force=body_force.strip() if body_force is not None else None, traction=traction)
 
 
 def make_discretization(*, method, delta, m, variant=None, kappa_factor=1) -> Discretization:
@@ -167,7 +215,8 @@ def _on_grid(value: Fraction, h: Fraction, field_name: str, name: str) -> int:
 
 def _float_range(problem: Problem, disc: Discretization) -> None:
     low, high = (Fraction(bound) for bound in FLOAT_RANGE)
-    for value, name in ((problem.length, "length"), (disc.delta, "delta"), (problem.E, "E")):
+    values = ((problem.length, "length"), (disc.delta, "delta"), (problem.constant_E, "E"))
+    for value, name in ((v, n) for v, n in values if v is not None):
         if not low <= value <= high:
             shown = fraction_str(value) if len(fraction_str(value)) <= 40 else ("≈ 0" if value < low else "too large")
             raise InputError(name, f"must lie in [{FLOAT_RANGE[0]:g}, {FLOAT_RANGE[1]:g}] for float64 arithmetic, "
@@ -262,12 +311,14 @@ class Case:
     options: SolverOptions = SolverOptions()
 
 
-def make_case(*, method, delta, m, length=3, a=1, b=2, bc="mixed", solution="x**4", E=1, variant=None,
-              arithmetic="float64", delta_method="stable", kappa_factor=1, patches=None, reference="FDM") -> Case:
+def make_case(*, method, delta, m, length=3, a=1, b=2, bc="mixed", solution=None, E=1, variant=None,
+              arithmetic="float64", delta_method="stable", kappa_factor=1, patches=None, reference="FDM",
+              body_force=None, traction=None) -> Case:
     """A checked :class:`Case` from keyword arguments (exact values or strings that parse)."""
     if patches is not None:
         a = b = None
-    problem = make_problem(length=length, bc=bc, E=E, solution=solution, a=a, b=b, patches=patches)
+    problem = make_problem(length=length, bc=bc, E=E, solution=solution, a=a, b=b, patches=patches,
+                           body_force=body_force, traction=traction)
     disc = make_discretization(method=method, delta=delta, m=m, variant=variant, kappa_factor=kappa_factor)
     options = make_options(arithmetic=arithmetic, delta_method=delta_method, reference=reference)
     geometry(problem, disc, options)

@@ -46,13 +46,19 @@ class Option:
 SOLVE_OPTIONS = (
     Option("--method", "method", "comma-separated methods: " + ", ".join(words.METHODS), "MDCM,MSCM,VHCM", _methods),
     Option("--bc", "bc", "boundary conditions: mixed (alias neumann) or dirichlet", "mixed", words.bc),
-    Option("--solution", "solution", "manufactured solution u(x), e.g. 'x**4'", "x**4", lambda t: t),
+    Option("--solution", "solution", "manufactured solution u(x), e.g. 'x**4' (default x**4 unless --load is given)",
+           None, lambda t: t),
+    Option("--load", "body_force", "a given body force f_b(x) instead of a solution (u(0) = 0, u(ℓ) = 0 or the "
+           "traction at ℓ; no exact solution, so no errors against one)", None, lambda t: t),
+    Option("--traction", "traction", "traction g at ℓ of the mixed problem with --load (default 0)", None,
+           lambda t: parse_rational(t, "traction")),
     Option("--length", "length", "bar length ℓ (exact: 3, 7/2 or 3.5)", "3", lambda t: parse_positive(t, "length")),
     Option("--a", "a", "left interface a of the nonlocal patch", "1", lambda t: parse_rational(t, "a")),
     Option("--b", "b", "right interface b of the nonlocal patch", "2", lambda t: parse_rational(t, "b")),
     Option("--delta", "delta", "comma-separated horizons δ, e.g. 1/8,1/16", "1/8", _deltas),
     Option("--m", "m", "comma-separated ratios m = δ/h", "2", _ms),
-    Option("--E", "E", "modulus of elasticity", "1", lambda t: parse_positive(t, "E")),
+    Option("--E", "E", "modulus of elasticity: a positive rational or an expression E(x), e.g. '1 + x/4'", "1",
+           lambda t: t),
     Option("--variant", "variant", "MSCM discretization: text, published, or paper (text for m < 4, published "
            "for m ≥ 4, as the paper's tables)", "text", words.variant),
     Option("--arithmetic", "arithmetic", "float64, exact or mpmath:DIGITS", "float64", lambda t: t),
@@ -65,5 +71,8 @@ SOLVE_OPTIONS = (
 
 def parse_options(values: dict) -> dict:
     """{field: parsed value} from {field: raw string} (defaults filled in)."""
-    return {opt.field: opt.parse(values.get(opt.field, opt.default) if values.get(opt.field) is not None
-                                 else opt.default) for opt in SOLVE_OPTIONS}
+    out = {}
+    for opt in SOLVE_OPTIONS:
+        raw = values.get(opt.field) if values.get(opt.field) is not None else opt.default
+        out[opt.field] = None if raw is None else opt.parse(raw)
+    return out

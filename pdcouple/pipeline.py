@@ -230,7 +230,7 @@ def run(problem: Problem, disc: Discretization, options: SolverOptions, referenc
             u_fdm = reference.u if u_fdm is None else u_fdm
             d = difference(u_cm, u_fdm)
         dmax, imax = signed_max(d)
-        err = max_abs(u_cm - reference.data.u)
+        err = max_abs(u_cm - reference.data.u) if reference.data.u is not None else None
         largest = max_abs(d)
         timings["delta"] = time.perf_counter() - t0
     timings["total"] = time.perf_counter() - start

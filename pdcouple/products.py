@@ -82,7 +82,7 @@ class Context:
 
     def vmax_key(self, method, problem, delta) -> Key | None:
         """The v_max product matching the method's horizon profile; None where no closed form exists."""
-        if method == "FDM" or not self.scene.polynomial(problem):
+        if method in ("FDM", "PD") or not self.scene.polynomial(problem):
             return None
         return key("v_max", bc=problem.bc, solution=problem.solution, delta=delta, horizon=horizon_of(method))
 

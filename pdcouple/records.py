@@ -6,7 +6,8 @@ ends — ``pdcouple solve --json`` prints it, ``pdcouple run`` lists it under th
 record; a key that does not apply is null (``variant`` for methods without variants, the exact
 strings outside exact arithmetic, v_max and E_r where no closed form exists or none was asked
 for; ``a``, ``b`` and ``patches`` (a list of [a, b] exact strings) for FDM and PD, which have no
-patch: ``patches`` is then the empty list). ``delta`` is always the horizon δ as an exact string; the Δ(x) profile, when asked for,
+patch: ``patches`` is then the empty list). A problem given by its load (``body_force``, with
+``traction``) has no exact solution: ``solution``, the errors against it, v_max and E_r are null. ``delta`` is always the horizon δ as an exact string; the Δ(x) profile, when asked for,
 is ``profile`` beside the grid ``x``.
 
 Validity: ``converged`` is true only when every iterative refinement the Δ depends on (the FDM
@@ -32,8 +33,8 @@ def _exact(value) -> str | None:
     return fraction_str(value) if isinstance(value, Fraction) else None
 
 
-def _float(value) -> float:
-    return float(value)
+def _float(value) -> float | None:
+    return None if value is None else float(value)
 
 
 def case_record(solved, me=None, relative=None, profile: str | None = None) -> dict:
@@ -49,7 +50,7 @@ def case_record(solved, me=None, relative=None, profile: str | None = None) -> d
         "delta": fraction_str(d.delta), "m": d.m, "h": float(d.h), "h_exact": fraction_str(d.h),
         "length": fraction_str(p.length), "a": patches[0][0] if patches else None,
         "b": patches[0][1] if patches else None, "patches": patches,
-        "E": fraction_str(p.E), "solution": p.solution, "arithmetic": o.name,
+        "E": fraction_str(p.E) if isinstance(p.E, Fraction) else p.E, "solution": p.solution, "arithmetic": o.name,
         "delta_method": o.delta_method if o.arithmetic == "float64" else None,
         "kappa_factor": fraction_str(d.kappa_factor), "reference": o.reference,
         "dofs": solved.dofs,
@@ -59,9 +60,10 @@ def case_record(solved, me=None, relative=None, profile: str | None = None) -> d
         "max_abs_delta": _float(solved.max_abs_delta),
         "max_error_vs_solution": _float(solved.max_error),
         "max_error": _float(solved.max_error),
+        "body_force": p.body_force, "traction": fraction_str(p.traction) if p.given_load else None,
         "delta_max_exact": _exact(solved.delta_max) if exact else None,
-        "max_error_vs_solution_exact": _exact(solved.max_error) if exact else None,
-        "max_error_exact": _exact(solved.max_error) if exact else None,
+        "max_error_vs_solution_exact": _exact(solved.max_error) if exact and solved.max_error is not None else None,
+        "max_error_exact": _exact(solved.max_error) if exact and solved.max_error is not None else None,
         "converged": solved.converged,
         "refinement_converged": solved.converged,
         "v_max": float(me.v_max) if me is not None else None,

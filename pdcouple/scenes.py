@@ -32,7 +32,7 @@ BC_NAMES = dict(words.BC_ALIASES)
 # section → key → (kind, required); kinds are checked by _value below.
 SCHEMA = {
     "": {"title": ("str", False)},
-    "bar": {"length": ("rational", True), "E": ("rational", False)},
+    "bar": {"length": ("rational", True), "E": ("str", False)},
     "load": {"solution": ("str_or_bc_table", False), "body_force": ("str", False), "traction": ("rational", False),
              "left_value": ("rational", False), "right_value": ("rational", False)},
     "boundary": {"right": ("bc_list", True)},
@@ -103,8 +103,10 @@ class Scene:
                                     kappa_factor=kappa_factor)
 
     def polynomial(self, problem: model.Problem) -> bool:
-        """Whether v_max has a closed form (section 3.2): a polynomial manufactured solution."""
+        """Whether v_max has a closed form (section 3.2): a polynomial manufactured solution, constant E."""
         from .loads import manufactured_solution
+        if problem.given_load or problem.constant_E is None:
+            return False
         return manufactured_solution(problem.solution, problem.E).is_polynomial
 
 
@@ -197,7 +199,9 @@ def _check_keys(check: _Checker, data: dict) -> None:
                 check.fail(section, key, None, f"is required in [{section}]")
 
 
-def _solutions(check: _Checker, load: dict, problems_bc: list[str], E: Fraction, length: Fraction) -> list[tuple]:
+def _solutions(check: _Checker, load: dict, problems_bc: list[str], E, length: Fraction) -> list[tuple]:
+    """(bc, problem fields) per boundary condition: a manufactured solution, or a given load
+    (extensions §2: f_b, the traction g for a Neumann end, default 0, and u(0) = u(ℓ) = 0)."""
     has_solution, has_force = "solution" in load, "body_force" in load
     if has_solution == has_force:
         check.fail("load", "solution", load.get("solution"), "or body_force: give exactly one of them")
@@ -223,44 +227,46 @@ def _solutions(check: _Checker, load: dict, problems_bc: list[str], E: Fraction,
         for bc, text in texts.items():
             if not isinstance(text, str):
                 check.fail("load", "solution", text, "must be a string such as \"x**4\"")
-    else:
-        force = load["body_force"]
-        if not isinstance(force, str):
-            check.fail("load", "body_force", force, "must be a string such as \"-12*x**2\"")
-        if "traction" in load and "mixed" not in problems_bc:
-            check.fail("load", "traction", load["traction"], "applies to a Neumann right end only")
-        if "right_value" in load and "dirichlet" not in problems_bc:
-            check.fail("load", "right_value", load["right_value"], "applies to a Dirichlet right end only")
-        texts = {bc: _integrate(check, force, bc, load, E, length) for bc in problems_bc}
-    from .loads import manufactured_solution
-    for bc, text in texts.items():
-        try:
-            manufactured_solution(text, E)
-        except InputError as exc:
-            check.fail("load", "solution" if has_solution else "body_force", text, exc.rule)
-    return list(texts.items())
-
-
-def _integrate(check: _Checker, force: str, bc: str, load: dict, E: Fraction, length: Fraction) -> str:
-    """u with -E u'' = f_b (eq. 1), u(0) = left_value and E u'(ℓ) = traction (eq. 3) or u(ℓ) = right_value."""
-    import sympy as sp
-    from pdcouple.symbolic.expressions import parse_expression, x
+        from .loads import manufactured_solution
+        for bc, text in texts.items():
+            try:
+                manufactured_solution(text, E)
+            except InputError as exc:
+                check.fail("load", "solution", text, exc.rule)
+        return [(bc, {"solution": text}) for bc, text in texts.items()]
+    force = load["body_force"]
+    if not isinstance(force, str):
+        check.fail("load", "body_force", force, "must be a string such as \"-12*x**2\"")
+    if "traction" in load and "mixed" not in problems_bc:
+        check.fail("load", "traction", load["traction"], "applies to a Neumann right end only")
+    for key in ("left_value", "right_value"):
+        if key in load and check.rational("load", key, load[key]) != 0:
+            check.fail("load", key, load[key], "must be 0: a given load has u(0) = 0 and, at a Dirichlet end, "
+                                               "u(ℓ) = 0")
+    if "right_value" in load and "dirichlet" not in problems_bc:
+        check.fail("load", "right_value", load["right_value"], "applies to a Dirichlet right end only")
+    from .loads import given_load
     try:
-        f = parse_expression(force, "body_force")
+        given_load(force)
     except InputError as exc:
         check.fail("load", "body_force", force, exc.rule)
-    rat = lambda key: sp.Rational(str(check.rational("load", key, load.get(key, 0))))
-    s = sp.Symbol("s", real=True)
-    Ei, L, u0 = sp.Rational(str(E)), sp.Rational(str(length)), rat("left_value")
-    inner = sp.integrate(f.subs(x, s), (s, 0, x))
-    twice = sp.integrate(inner.subs(x, s), (s, 0, x))
-    if bc == "mixed":
-        if "traction" not in load:
-            check.fail("load", "traction", None, "is required with body_force and a Neumann right end")
-        slope = rat("traction") / Ei + inner.subs(x, L) / Ei
-    else:
-        slope = (rat("right_value") - u0 + twice.subs(x, L) / Ei) / L
-    return sp.sstr(sp.expand(u0 + slope * x - twice / Ei))
+    traction = check.rational("load", "traction", load.get("traction", "0"))
+    return [(bc, {"body_force": force, "solution": None, "traction": traction if bc == "mixed" else Fraction(0)})
+            for bc in problems_bc]
+
+
+def _modulus(check: _Checker, value, length: Fraction):
+    """[bar] E: a positive rational, or an expression E(x) positive and finite on the closed bar."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        value = str(value)
+    if isinstance(value, float):
+        check.rational("bar", "E", value)
+    if not isinstance(value, str):
+        check.fail("bar", "E", value, "must be a string such as \"1\" or \"1 + x/4\"")
+    try:
+        return model.make_problem(length=length, E=value).E
+    except InputError as exc:
+        check.fail("bar", "E", value, exc.rule)
 
 
 def _variant_rule(check: _Checker, key: str, value):
@@ -336,10 +342,9 @@ def load_scene(path: str | Path) -> Scene:
     if not isinstance(title, str):
         check.fail("", "title", title, "must be a string")
     length = check.rational("bar", "length", bar["length"])
-    E = check.rational("bar", "E", bar.get("E", "1"))
-    for key, value in (("length", length), ("E", E)):
-        if value <= 0:
-            check.fail("bar", key, bar.get(key), "must be positive")
+    if length <= 0:
+        check.fail("bar", "length", bar.get("length"), "must be positive")
+    E = _modulus(check, bar.get("E", "1"), length)
     a, b = check.rational("nonlocal", "a", nonlocal_["a"]), check.rational("nonlocal", "b", nonlocal_["b"])
     if not 0 < a < b < length:
         check.fail("nonlocal", "a" if not 0 < a < length else "b", nonlocal_["a" if not 0 < a < length else "b"],
@@ -353,8 +358,8 @@ def load_scene(path: str | Path) -> Scene:
     bcs = list(dict.fromkeys(BC_NAMES[r] for r in rights))
     pairs = _solutions(check, load, bcs, E, length) if load else check.fail("load", "solution", None,
                                                                            "or body_force is required in [load]")
-    problems = tuple(model.Problem(length=length, bc=bc, E=E, solution=text, patches=(model.Patch(a=a, b=b),))
-                     for bc, text in pairs)
+    problems = tuple(model.Problem(length=length, bc=bc, E=E, patches=(model.Patch(a=a, b=b),), **fields)
+                     for bc, fields in pairs)
     use = check.listed("methods", "use", methods.get("use", list(words.COUPLINGS)),
                        lambda s, k, v: check.choice(s, k, v, words.METHODS), strict=True)
     if "variant" in methods and "mscm_variant" in methods:
@@ -363,14 +368,13 @@ def load_scene(path: str | Path) -> Scene:
     variants = _variant_rule(check, variant_key, methods.get(variant_key, "text"))
     options = _options(check, methods)
     if options.arithmetic == "exact":
-        from .loads import manufactured_solution
+        from .loads import check_exact
         for problem in problems:
-            man = manufactured_solution(problem.solution, E)
             try:
-                man.exact(man.u, "solution")
+                check_exact(problem, "solution")
             except InputError as exc:
-                check.fail("methods", "arithmetic", options.arithmetic,
-                           f"cannot be used with u = {problem.solution}: {exc.rule}")
+                what = f"u = {problem.solution}" if problem.solution else f"f_b = {problem.body_force}"
+                check.fail("methods", "arithmetic", options.arithmetic, f"cannot be used with {what}: {exc.rule}")
     wants = check.listed("output", "want", data["output"]["want"],
                          lambda s, k, v: check.choice(s, k, v, OUTPUTS), strict=True)
     study, kappa, cond = data.get("study", {}), data.get("kappa", {}), data.get("conditioning", {})

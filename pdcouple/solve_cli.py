@@ -18,16 +18,16 @@ from .options import parse_options
 
 def scene_from_options(values: dict):
     """The scene of a ``solve`` call; ``values`` maps model fields to raw strings (None: default)."""
-    from .loads import manufactured_solution
+    from .loads import check_exact, problem_data
     from .scenes import Scene
     raw = parse_options(values)
     problem = model.make_problem(length=raw["length"], bc=raw["bc"], E=raw["E"], solution=raw["solution"],
-                                 a=raw["a"], b=raw["b"])
+                                 a=raw["a"], b=raw["b"], body_force=raw["body_force"], traction=raw["traction"])
     options = model.make_options(arithmetic=raw["arithmetic"], delta_method=raw["delta_method"],
                                  reference=raw["reference"])
-    man = manufactured_solution(problem.solution, problem.E)
+    problem_data(problem)
     if options.arithmetic == "exact":
-        man.exact(man.fb, "arithmetic")
+        check_exact(problem)
     scene = Scene(path="<command line>", title="pdcouple solve", problems=(problem,), deltas=tuple(raw["delta"]),
                   ms=tuple(raw["m"]), methods=tuple(raw["method"]), variants=raw["variant"], options=options,
                   outputs=("relative_error",), fixed_m=raw["m"][0], fixed_delta=raw["delta"][0])

@@ -22,6 +22,8 @@ FIELDS = {
     "E": ("--E", "bar", "E"),
     "bc": ("--bc", "boundary", "right"),
     "solution": ("--solution", "load", "solution"),
+    "body_force": ("--load", "load", "body_force"),
+    "traction": ("--traction", "load", "traction"),
     "a": ("--a", "nonlocal", "a"),
     "b": ("--b", "nonlocal", "b"),
     "patches": ("--a", "nonlocal", "a"),

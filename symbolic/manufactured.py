@@ -1,9 +1,13 @@
-"""Manufactured solutions: from u(x) derive f_b = -E u'' (eq. 1) and g = E u'(ℓ) (eq. 3) exactly.
+"""Manufactured solutions and given loads, with a modulus E that may vary along the bar.
 
-The Dirichlet data u(0) and u(ℓ) are taken from u. :class:`Manufactured` hands the numeric layer
-plain callables: numpy (float64), mpmath (any precision, irrational constants such as √3 evaluated
-at that precision) and exact rational evaluation for rational functions with rational
-coefficients (Horner's rule on Fractions). Main entry point: :func:`manufactured`.
+From u(x) derive f_b = −(E u′)′ (eq. 1; −E u″ for constant E) and g = E(ℓ) u′(ℓ) (eq. 3) exactly
+(extensions §1); the Dirichlet data u(0) and u(ℓ) are taken from u. A given load (extensions §2)
+is f_b(x) itself, with no solution. :func:`modulus` parses E(x) and checks it positive and finite
+on the closed bar. :class:`Manufactured` and :class:`Load` hand the numeric layer plain callables:
+numpy (float64), mpmath (any precision, irrational constants such as √3 evaluated at that
+precision) and exact rational evaluation for rational functions with rational coefficients
+(Horner's rule on Fractions). Main entry points: :func:`manufactured`, :func:`given_load`,
+:func:`modulus`.
 """
 from __future__ import annotations
 
@@ -30,31 +34,10 @@ def _horner(coeffs: list[Fraction]):
     return evaluate
 
 
-@dataclass(frozen=True)
-class Manufactured:
+class _Evaluators:
+    """Callables of x for an expression: float64 (numpy), mpmath and exact rational."""
+
     text: str
-    u: sp.Expr
-    E: sp.Rational
-
-    @cached_property
-    def du(self) -> sp.Expr:
-        return sp.diff(self.u, x)
-
-    @cached_property
-    def fb(self) -> sp.Expr:
-        """Body force f_b = -E u'' (eq. 1)."""
-        return sp.expand(-self.E * sp.diff(self.u, x, 2)) if self.u.is_polynomial(x) else -self.E * sp.diff(self.u, x, 2)
-
-    def traction(self, length) -> sp.Expr:
-        """g = E u'(ℓ) (eq. 3)."""
-        return self.E * self.du.subs(x, sp.Rational(length))
-
-    @property
-    def is_polynomial(self) -> bool:
-        return self.u.is_polynomial(x)
-
-    def degree(self) -> int | None:
-        return sp.degree(self.u, x) if self.is_polynomial else None
 
     def numpy(self, expr: sp.Expr):
         """A float64 vectorised callable of x."""
@@ -71,8 +54,9 @@ class Manufactured:
         try:
             pn, pd = sp.Poly(num, x, domain="QQ"), sp.Poly(den, x, domain="QQ")
         except (sp.PolificationFailed, sp.PolynomialError, sp.CoercionFailed, sp.GeneratorsNeeded, sp.DomainError):
-            raise InputError(argument, f"exact arithmetic needs a solution whose derivatives are rational functions "
-                                       f"with rational coefficients; {self.text!r} is not (use mpmath:50)") from None
+            raise InputError(argument, f"exact arithmetic needs a solution, load and modulus that (with their "
+                                       f"derivatives) are rational functions with rational coefficients; "
+                                       f"{self.text!r} is not (use mpmath:50)") from None
         fn, fd = _horner([_fraction(c) for c in pn.all_coeffs()]), _horner([_fraction(c) for c in pd.all_coeffs()])
 
         def evaluate(t):
@@ -86,6 +70,87 @@ class Manufactured:
         return expr.subs(x, sp.Rational(at))
 
 
+@dataclass(frozen=True)
+class Manufactured(_Evaluators):
+    text: str
+    u: sp.Expr
+    E: sp.Expr
+
+    @property
+    def constant_modulus(self) -> bool:
+        return not self.E.has(x)
+
+    @cached_property
+    def du(self) -> sp.Expr:
+        return sp.diff(self.u, x)
+
+    @cached_property
+    def flux(self) -> sp.Expr:
+        """The stress E u′ (E(x) u′(x) for a variable modulus)."""
+        return self.E * self.du
+
+    @cached_property
+    def fb(self) -> sp.Expr:
+        """Body force f_b = −(E u′)′ (eq. 1, extensions §1): −E u″ for constant E."""
+        if self.constant_modulus:
+            second = -self.E * sp.diff(self.u, x, 2)
+            return sp.expand(second) if self.u.is_polynomial(x) else second
+        return -sp.diff(self.flux, x)
+
+    def traction(self, length) -> sp.Expr:
+        """g = E(ℓ) u′(ℓ) (eq. 3)."""
+        return self.flux.subs(x, sp.Rational(length))
+
+    @property
+    def is_polynomial(self) -> bool:
+        return self.u.is_polynomial(x)
+
+    def degree(self) -> int | None:
+        return sp.degree(self.u, x) if self.is_polynomial else None
+
+
+@dataclass(frozen=True)
+class Load(_Evaluators):
+    """A given body force f_b(x) (extensions §2): no solution, u(0) = 0 and, for Dirichlet, u(ℓ) = 0."""
+
+    text: str
+    fb: sp.Expr
+
+
+def _modulus_expr(E) -> sp.Expr:
+    if isinstance(E, str):
+        return parse_expression(E, "E")
+    E = Fraction(E)
+    return sp.Rational(E.numerator, E.denominator)
+
+
+def modulus(text: str, length, argument: str = "E", samples: int = 2048) -> sp.Expr:
+    """E(x) parsed safely; InputError unless it is real, positive and finite on the closed [0, ℓ].
+
+    Checked at the ends and at ``samples`` equally spaced interior points in 30-digit mpmath (and,
+    later, at every node of a grid: :func:`pdcouple.loads.nodal_modulus`)."""
+    import mpmath
+    expr = parse_expression(text, argument)
+    f = sp.lambdify(x, expr, modules="mpmath")
+    L = Fraction(length)
+    with mpmath.workdps(30):
+        for i in range(samples + 1):
+            t = mpmath.mpf(L.numerator) * i / (L.denominator * samples)
+            try:
+                value = f(t)
+            except (ZeroDivisionError, ValueError, OverflowError, TypeError):
+                value = None
+            if not (isinstance(value, mpmath.mpf) and mpmath.isfinite(value) and value > 0):
+                shown = "undefined" if value is None else mpmath.nstr(value, 6)
+                raise InputError(argument, f"E(x) = {text} must be positive and finite on the closed bar "
+                                           f"[0, {L}]; at x = {mpmath.nstr(t, 8)} it is {shown}")
+    return expr
+
+
 def manufactured(text: str, E=1, argument: str = "--solution") -> Manufactured:
-    E = sp.Rational(Fraction(E).numerator, Fraction(E).denominator)
-    return Manufactured(text, parse_expression(text, argument), E)
+    """u(x) with its data; ``E`` a positive rational or an expression of x (checked by :func:`modulus`)."""
+    return Manufactured(text, parse_expression(text, argument), _modulus_expr(E))
+
+
+def given_load(text: str, argument: str = "body_force") -> Load:
+    return Load(text, parse_expression(text, argument))

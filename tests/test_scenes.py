@@ -67,13 +67,25 @@ def test_scene_use_must_be_a_list(tmp_path):
     assert "[methods] use = MSCM must be a list" in str(info.value)
 
 
-def test_body_force_matches_manufactured_solution(tmp_path):
-    text = scene_text(load__solution=None, nonlocal__m="2", methods__use='["MDCM"]', output__want='["delta_max"]')
-    text = text.replace('solution = "x**4"', 'body_force = "-12*x**2"\ntraction = "108"')
-    scene = load_scene(write_scene(tmp_path, text, "force.toml"))
-    assert scene.problems[0].solution.replace(" ", "") == "x**4"
-    dirichlet = text.replace('traction = "108"', 'right_value = "81"').replace('"neumann"', '"dirichlet"')
-    assert load_scene(write_scene(tmp_path, dirichlet, "d.toml")).problems[0].solution.replace(" ", "") == "x**4"
+@pytest.mark.parametrize("right,solution,force,traction", [
+    ("neumann", "x**4", "-12*x**2", "108"),
+    ("dirichlet", "16/81*x**2*(3-x)**2", "-16/81*(12*x**2 - 36*x + 18)", None)])
+def test_body_force_is_a_given_load(tmp_path, right, solution, force, traction):
+    """A body force is a given load (extensions §2), not integrated into a solution: with the data of a
+    manufactured solution (u(0) = 0, and g = u′(ℓ) or u(ℓ) = 0) the discrete systems are the same, so
+    Δ is the same, and the errors against a solution are null."""
+    base = scene_text(nonlocal__m="2", methods__use='["MDCM", "VHCM"]', output__want='["delta_max"]',
+                      boundary__right=f'"{right}"').replace('solution = "x**4"', f'solution = "{solution}"')
+    load = f'body_force = "{force}"' + (f'\ntraction = "{traction}"' if traction else "")
+    given = base.replace(f'solution = "{solution}"', load)
+    scene = load_scene(write_scene(tmp_path, given, "force.toml"))
+    assert scene.problems[0].solution is None and scene.problems[0].body_force == force
+    with_load = run_json(tmp_path / "force.toml")["results"]["delta_max"]
+    with_solution = run_json(write_scene(tmp_path, base, "u.toml"))["results"]["delta_max"]
+    assert [r["delta_max"] for r in with_load] == pytest.approx([r["delta_max"] for r in with_solution], rel=1e-12)
+    assert all(r["max_error_vs_solution"] is None and r["solution"] is None and r["v_max"] is None
+               for r in with_load)
+    assert all(r["max_error_vs_solution"] is not None for r in with_solution)
 
 
 def test_exact_arithmetic_reproduces_cubic(tmp_path):
@@ -182,14 +194,15 @@ def test_markdown_without_json(tmp_path):
 
 def test_body_force_rules(tmp_path):
     base = scene_text(output__want='["delta_max"]').replace('solution = "x**4"', 'body_force = "-12*x**2"')
-    with pytest.raises(InputError, match=r"\[load\] traction is required"):
-        load_scene(write_scene(tmp_path, base))
-    with pytest.raises(InputError, match=r"\[load\] right_value = 1 applies to a Dirichlet right end only"):
+    assert load_scene(write_scene(tmp_path, base)).problems[0].traction == 0   # the traction defaults to 0
+    with pytest.raises(InputError, match=r"\[load\] right_value = 1 must be 0"):
         load_scene(write_scene(tmp_path, base.replace('body_force', 'right_value = "1"\nbody_force')))
-    both = base.replace('body_force', 'traction = "108"\nright_value = "81"\nbody_force').replace(
+    with pytest.raises(InputError, match=r"\[load\] right_value = 0 applies to a Dirichlet right end only"):
+        load_scene(write_scene(tmp_path, base.replace('body_force', 'right_value = "0"\nbody_force')))
+    both = base.replace('body_force', 'traction = "108"\nbody_force').replace(
         'right = "neumann"', 'right = ["neumann", "dirichlet"]')
     scene = load_scene(write_scene(tmp_path, both))
-    assert [p.solution.replace(" ", "") for p in scene.problems] == ["x**4", "x**4"]
+    assert [(p.bc, p.traction, p.solution) for p in scene.problems] == [("mixed", 108, None), ("dirichlet", 0, None)]
 
 
 @pytest.mark.slow
