@@ -2,7 +2,9 @@
 
 :func:`assemble` calls a generated kernel's ``values``, ``banded`` and ``rhs`` functions; the
 matrix is held in the ``scipy.linalg.solve_banded`` layout ``ab[u + i - j, j] = A[i, j]`` with the
-rows exactly as the paper writes them (sections 5.2–5.4). No coefficient is typed here.
+rows exactly as the paper writes them (sections 5.2–5.4). The modulus is a constant (folded into
+the kernel's values) or the vector of nodal values E_k (extensions §1), which the kernel's
+``banded`` applies. No coefficient is typed here.
 """
 from __future__ import annotations
 
@@ -69,26 +71,41 @@ def number_type(arithmetic: str, dps: int | None = None):
     raise ValueError(f"unknown arithmetic {arithmetic!r}")
 
 
+def nodal_moduli(E, n: int, conv, dtype) -> tuple[object, np.ndarray]:
+    """(constant folded into the values or None, the E_k given to ``banded``) for a modulus E that is
+    a number or the array of E_k at the nodes 0..n."""
+    if np.ndim(E) == 0:
+        ones = np.ones(n + 1) if dtype is float else np.array([conv(1)] * (n + 1), dtype=object)
+        return conv(E), ones
+    if len(E) != n + 1:
+        raise ValueError(f"E holds {len(E)} nodal values, the grid has {n + 1} nodes")
+    if dtype is float:
+        return None, np.asarray(E, dtype=float)
+    return None, np.array([conv(v) for v in E], dtype=object)
+
+
 def assemble(kernel: ModuleType, n1: int, nd: int, n2: int, h, E, fb, g=0, u0=0, ul=0,
              arithmetic: str = "float64", kappa_factor=1) -> System:
     """Assemble the kernel's system on sizes (n1, nd, n2) with spacing h and modulus E.
 
+    ``E`` is a number (a constant modulus) or the array of E_k = E(x_k) at the grid nodes 0..n;
     ``fb`` holds f_b at the grid nodes 0..n (an array of floats, Fractions or mpf); ``g`` is the
     traction at ℓ, ``u0``/``ul`` the Dirichlet data. ``kappa_factor`` scales κ (κδ²/2 = E ×
     kappa_factor), for the κ study of section 6.3. Values are converted to the arithmetic's number
     type; for ``mpmath`` the caller sets the working precision.
     """
     conv, exact = number_type(arithmetic)
-    one, E, h, K = conv(1), conv(E), conv(h), conv(E) * conv(kappa_factor)
-    V = kernel.values(one, E, h, K, exact)
+    dtype = float if arithmetic == "float64" else object
+    constant, moduli = nodal_moduli(E, n1 + nd + n2, conv, dtype)
+    V = kernel.values(conv(1), conv(h), conv(kappa_factor), exact, E=constant)
+    h = conv(h)
     size = kernel.size(n1, nd, n2)
     lower, upper = kernel.bands(n1, nd, n2)
-    dtype = float if arithmetic == "float64" else object
     ab = np.zeros((lower + upper + 1, size), dtype=dtype)
     if dtype is object:
         ab[:] = conv(0)
         V = np.asarray(V, dtype=object)
-    kernel.banded(n1, nd, n2, V, ab)
+    kernel.banded(n1, nd, n2, V, moduli, ab)
     rhs = np.zeros(size, dtype=dtype)
     if dtype is object:
         rhs[:] = conv(0)

@@ -11,8 +11,11 @@ itself (``numeric.refine``); nothing here knows about matrices.
   accumulation (Dekker's TwoProduct error, TwoSum into a second accumulator).
 * :func:`accumulate`: x += d in double-double, in place, by row blocks.
 * :func:`dd_from_fraction`, :func:`dd_from_values`: the double-double nearest to exact rationals.
+* :class:`DDArray`, :class:`DDBand`: arrays of double-doubles with +, −, * and indexing, so that a
+  generated kernel's ``banded`` fills a double-double band from nodal moduli E_k that vary
+  (extensions §1) exactly as it fills a float one.
 
-Main entry points: :func:`two_sum`, :func:`accumulate`, :func:`dd_from_values`.
+Main entry points: :func:`two_sum`, :func:`accumulate`, :func:`dd_from_values`, :class:`DDArray`.
 """
 from __future__ import annotations
 
@@ -114,3 +117,76 @@ def accumulate(xh: np.ndarray, xl: np.ndarray, d: np.ndarray) -> tuple[float, fl
         if a.size:
             scale = max(scale, float(a.max()), -float(a.min()))
     return size, scale
+
+
+def two_prod(a, b):
+    """p + e == a·b exactly, p = fl(a·b) (Dekker's TwoProduct by splitting; no overflow guard)."""
+    p = a * b
+    ah, al = split(a)
+    bh, bl = split(b)
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+class DDArray:
+    """An array of double-doubles hi + lo (numpy arrays of one shape, or 0-d), with the operations a
+    generated kernel's ``banded`` uses: indexing, +, −, * (each with error ≤ ~2⁻¹⁰⁴ relative, the
+    sloppy double-double add and the Dekker product, renormalised) and unary minus."""
+
+    __array_priority__ = 100
+
+    def __init__(self, hi, lo=None):
+        self.hi = np.asarray(hi, dtype=float)
+        self.lo = np.zeros_like(self.hi) if lo is None else np.asarray(lo, dtype=float)
+
+    def __len__(self) -> int:
+        return len(self.hi)
+
+    def __getitem__(self, index) -> "DDArray":
+        return DDArray(self.hi[index], self.lo[index])
+
+    @staticmethod
+    def _of(value) -> "DDArray":
+        return value if isinstance(value, DDArray) else DDArray(value)
+
+    def __add__(self, other) -> "DDArray":
+        other = self._of(other)
+        s, e = two_sum(self.hi, other.hi)
+        return DDArray(*quick_two_sum(s, e + (self.lo + other.lo)))
+
+    __radd__ = __add__
+
+    def __neg__(self) -> "DDArray":
+        return DDArray(-self.hi, -self.lo)
+
+    def __sub__(self, other) -> "DDArray":
+        return self + (-self._of(other))
+
+    def __rsub__(self, other) -> "DDArray":
+        return self._of(other) + (-self)
+
+    def __mul__(self, other) -> "DDArray":
+        other = self._of(other)
+        p, e = two_prod(self.hi, other.hi)
+        return DDArray(*quick_two_sum(p, e + (self.hi * other.lo + self.lo * other.hi)))
+
+    __rmul__ = __mul__
+
+
+class DDBand:
+    """A band (2-D) of double-doubles that a kernel's ``banded`` fills: item assignment writes both
+    parts, item access returns a :class:`DDArray` (so ``ab[d, cols] += x`` works)."""
+
+    def __init__(self, hi: np.ndarray, lo: np.ndarray):
+        self.hi, self.lo = hi, lo
+
+    @property
+    def shape(self):
+        return self.hi.shape
+
+    def __getitem__(self, index) -> DDArray:
+        return DDArray(self.hi[index], self.lo[index])
+
+    def __setitem__(self, index, value) -> None:
+        value = value if isinstance(value, DDArray) else DDArray(value)
+        self.hi[index] = value.hi
+        self.lo[index] = value.lo

@@ -90,19 +90,21 @@ def copy_nodes(kernel, n1: int, nd: int, n2: int) -> np.ndarray:
     return np.asarray(kernel.copy_nodes(n1, nd, n2))
 
 
-def stable_delta(kernel, sizes: tuple[int, int, int], h, E, K, ab_float: np.ndarray, b: tuple,
+def stable_delta(kernel, sizes: tuple[int, int, int], h, E, kappa_factor, ab_float: np.ndarray, b: tuple,
                  u_fdm: tuple[np.ndarray, np.ndarray], lu=None,
                  overwrite_ab: bool = False, reference_error: float = 0.0) -> tuple[np.ndarray, Refinement]:
     """Δ on the grid (float) from the correction D of ``U = P u_F + D`` (module docstring).
 
-    ``u_fdm`` is the refined FDM solution on the grid as (hi, lo); ``b`` the coupled load vector
+    ``E``: the constant modulus or the nodal moduli as double-doubles (hi, lo) (``numeric.residual.dd_matrix``).
+    ``u_fdm`` is the refined reference solution on the grid as (hi, lo) — FDM, or the whole-bar PD
+    solution: P only needs grid values; ``b`` the method's load vector
     in double-double (``numeric.residual.dd_rhs``); ``ab_float`` the float64 banded matrix of the
     method; ``lu`` optional float factors of it (reused from the float solve); ``overwrite_ab`` as
     in ``numeric.refine.factors_and_matrix``. ``reference_error`` is the absolute accuracy of ``u_fdm``
     (``Refinement.error`` of its refinement): Δ = to_grid(D) − (error of u_F), so D is refined
     to max(CORRECTION_TOL · |D|, reference_error) and no further.
     """
-    lu, A = factors_and_matrix(kernel, sizes, h, E, K, ab_float, lu, overwrite_ab)
+    lu, A = factors_and_matrix(kernel, sizes, h, E, kappa_factor, ab_float, lu, overwrite_ab)
     nodes = copy_nodes(kernel, *sizes)
     offset = (u_fdm[0][nodes], u_fdm[1][nodes])
     del nodes

@@ -5,7 +5,8 @@ The float64 LU factors of the matrix are computed once (``numeric.segmented.Segm
 object with ``solve``); each step evaluates the residual ``r = b − A x`` in twice the working
 precision (error-free transformations, Dot2-style accumulation, ``numeric.residual.DDBanded``)
 with the *exact* matrix entries (each entry is a small rational times E/h, E/h², K/h or K/h²,
-rounded to a double-double from its exact Fraction value) and adds the float correction
+rounded to a double-double from its exact Fraction value; with nodal moduli E_k that vary, the
+rational times the double-double E_k) and adds the float correction
 ``A⁻¹ r`` to the double-double iterate (``numeric.dd.accumulate``). The solution is then known to
 the noise floor of the residual (:func:`noise_floor`, ~1e-24 … 1e-22 relative), not to eps·cond.
 
@@ -135,9 +136,12 @@ def refine(lu, A: DDBanded, b: tuple, offset: tuple | None = None,
     return result
 
 
-def factors_and_matrix(kernel, sizes: tuple[int, int, int], h, E, K, ab_float: np.ndarray,
+def factors_and_matrix(kernel, sizes: tuple[int, int, int], h, E, kappa_factor, ab_float: np.ndarray,
                        lu=None, overwrite_ab: bool = False) -> tuple[object, DDBanded]:
     """(float factors, double-double matrix) of a kernel's system, in that order.
+
+    ``E`` is the constant modulus (exact) or the nodal moduli as double-doubles (hi, lo); ``h`` and
+    ``kappa_factor`` are exact (``numeric.residual.dd_matrix``).
 
     The factors are ``lu`` if given, else ``numeric.segmented.SegmentedLU`` of ``ab_float``
     (tridiagonal runs + banded core). ``overwrite_ab=True`` lets the double-double matrix take over
@@ -148,10 +152,10 @@ def factors_and_matrix(kernel, sizes: tuple[int, int, int], h, E, K, ab_float: n
     if lu is None:
         lu = SegmentedLU(np.asarray(ab_float, dtype=float), *kernel.bands(*sizes))
     out = ab_float if overwrite_ab and isinstance(ab_float, np.ndarray) and ab_float.dtype == np.float64 else None
-    return lu, dd_matrix(kernel, *sizes, h, E, K, out=out)
+    return lu, dd_matrix(kernel, *sizes, h, E, kappa_factor, out=out)
 
 
-def refined_solve(kernel, n1: int, nd: int, n2: int, h, E, K, ab_float: np.ndarray,
+def refined_solve(kernel, n1: int, nd: int, n2: int, h, E, kappa_factor, ab_float: np.ndarray,
                   b: tuple, offset: tuple | None = None, tol: float = REFERENCE_TOL, lu=None,
                   x0: np.ndarray | None = None, overwrite_ab: bool = False,
                   estimate_noise: bool = False) -> Refinement:
@@ -159,5 +163,5 @@ def refined_solve(kernel, n1: int, nd: int, n2: int, h, E, K, ab_float: np.ndarr
     (see :func:`refine`; factors and ``overwrite_ab`` as in :func:`factors_and_matrix`)."""
     if lu is None:
         x0 = None                        # x0 is only valid with the caller's factors
-    lu, A = factors_and_matrix(kernel, (n1, nd, n2), h, E, K, ab_float, lu, overwrite_ab)
+    lu, A = factors_and_matrix(kernel, (n1, nd, n2), h, E, kappa_factor, ab_float, lu, overwrite_ab)
     return refine(lu, A, b, offset, tol=tol, x0=x0, estimate_noise=estimate_noise)

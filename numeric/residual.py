@@ -4,7 +4,11 @@ working precision, for the iterative refinement of the cancellation-safe Δ (``n
 
 Each matrix entry is a small rational times E/h, E/h², K/h or K/h² (sections 5.2–5.4); rounded
 from its exact Fraction value to a double-double (:func:`dd_matrix`, error ≤ 2⁻¹⁰⁶ relative), it
-carries the *exact* matrix into the residual, not the float64 one. :class:`DDBanded` holds the band
+carries the *exact* matrix into the residual, not the float64 one. With a modulus E(x) that varies
+(extensions §1) the entries are the kernel's rational values times the nodal E_k, themselves
+double-doubles rounded from a 40-digit evaluation (``pdcouple.loads.nodal_modulus``), multiplied
+and added in double-double by the kernel's own ``banded`` (``numeric.dd.DDArray``); such a band has
+no long runs of one value, so its residual goes diagonal by diagonal instead (``dense``). :class:`DDBanded` holds the band
 in the ``scipy.linalg.solve_banded`` layout and evaluates ``b − A x`` for double-doubles b and x
 (:meth:`DDBanded.residual`) with the error-free transformations of ``numeric.dd``, Dot2-style.
 
@@ -24,7 +28,8 @@ from fractions import Fraction
 
 import numpy as np
 
-from .dd import BLOCK_ROWS, dd_from_fraction, dd_from_values, dot2_subtract, product_error, split, two_sum_arrays
+from .dd import (BLOCK_ROWS, DDArray, DDBand, dd_from_fraction, dd_from_values, dot2_subtract, product_error, split,
+                 two_sum_arrays)
 
 
 def run_plan(ab_hi: np.ndarray, ab_lo: np.ndarray | None, lower: int, upper: int, low_of: dict | None = None) -> list:
@@ -118,6 +123,7 @@ class DDBanded:
     lower: int
     upper: int
     _plan: tuple | None = field(default=None, repr=False)
+    dense: bool = False
 
     @property
     def size(self) -> int:
@@ -134,6 +140,28 @@ class DDBanded:
             self._plan = pair_runs(run_plan(self.hi, self.lo, self.lower, self.upper))
         return self._plan
 
+    def _dense_residual(self, acc: np.ndarray, comp: np.ndarray, xh: np.ndarray, xl: np.ndarray):
+        """:meth:`residual` for a band whose values change along every diagonal (nodal moduli that
+        vary): each diagonal's products a·x split entry by entry (Dekker), by row blocks, Dot2 as there."""
+        n, width = self.size, self.lower + self.upper + 1
+        for c0 in range(0, n, BLOCK_ROWS):
+            c1 = min(n, c0 + BLOCK_ROWS)
+            for d in range(width):
+                shift = d - self.upper            # ab[d, j] = A[j + shift, j]: row i reads column i − shift
+                i0, i1 = max(c0, shift), min(c1, n + shift)
+                if i0 >= i1:
+                    continue
+                j0, j1 = i0 - shift, i1 - shift
+                a, alo = self.hi[d, j0:j1], self.lo[d, j0:j1]
+                if not a.any():
+                    continue
+                b = xh[j0:j1]
+                e = product_error(b, a, split(a), *split(b))
+                e += b * alo
+                e += xl[j0:j1] * a
+                dot2_subtract(acc[i0:i1], comp[i0:i1], b * a, e)
+        return acc, comp
+
     def residual(self, bh: np.ndarray, bl: np.ndarray, xh: np.ndarray, xl: np.ndarray):
         """b − A · x for double-doubles b = bh + bl and x = xh + xl, vectorised along each diagonal
         over its nonzero extent; returns an unnormalised pair (s, c), value s + c.
@@ -147,6 +175,8 @@ class DDBanded:
         """
         acc = np.array(bh, dtype=float)
         comp = np.array(bl, dtype=float)
+        if self.dense:
+            return self._dense_residual(acc, comp, xh, xl)
         singles, pairs = self._diagonals()
         n, chunk = self.size, BLOCK_ROWS
         has_xl = bool(xl.any())         # x = xh exactly (the first step of a refinement): no a·xl terms
@@ -183,11 +213,13 @@ class DDBanded:
         return acc, comp
 
 
-def dd_matrix(kernel, n1: int, nd: int, n2: int, h, E, K, out: np.ndarray | None = None) -> DDBanded:
+def dd_matrix(kernel, n1: int, nd: int, n2: int, h, E, kappa_factor=1, out: np.ndarray | None = None) -> DDBanded:
     """The kernel's matrix with its exact entries (``values(..., exact=Fraction)``) as double-doubles.
 
-    ``h``, ``E`` and ``K`` = κδ²/2 are exact rationals; only the few distinct entry values are
-    handled as Fractions, the band itself is filled by the kernel's vectorised ``banded``.
+    ``h`` and ``kappa_factor`` (K = κδ²/2 = kappa_factor · E) are exact rationals; ``E`` is a constant
+    (an exact rational: only the few distinct entry values are handled as Fractions, the band
+    itself is filled by the kernel's vectorised ``banded``) or the nodal moduli as double-doubles
+    (hi, lo) arrays (:func:`_variable_matrix`).
 
     ``out``, if given, is a band the same kernel's ``banded`` already filled for the same sizes
     (the float64 matrix, no longer needed once it is factored): the high parts are written over
@@ -196,16 +228,21 @@ def dd_matrix(kernel, n1: int, nd: int, n2: int, h, E, K, out: np.ndarray | None
     distinct high part has one low part, the run plan of :meth:`DDBanded.residual` is read off
     the ``hi`` band alone and the ``lo`` band is not built (``lo`` is then None).
     """
-    one, h, E, K = Fraction(1), Fraction(h), Fraction(E), Fraction(K)
-    hi, lo = dd_from_values(kernel.values(one, E, h, K, Fraction))
+    if isinstance(E, tuple):
+        return _variable_matrix(kernel, n1, nd, n2, h, E, kappa_factor, out)
+    one, h, E, kf = Fraction(1), Fraction(h), Fraction(E), Fraction(kappa_factor)
+    hi, lo = dd_from_values(kernel.values(one, h, kf, Fraction, E=E))
+    ones = np.ones(n1 + nd + n2 + 1)     # E folded into the values: banded is then linear in them, exactly
     lower, upper = kernel.bands(n1, nd, n2)
     shape = (lower + upper + 1, kernel.size(n1, nd, n2))
     if out is not None:
         if out.shape != shape or out.dtype != np.float64:
             raise ValueError(f"out must be a float64 band of shape {shape}")
-        kernel.banded(n1, nd, n2, hi, out)
+        kernel.banded(n1, nd, n2, hi, ones, out)
         low_of = {}
-        for a, b in zip(hi.tolist(), lo.tolist()):
+        # with E_k = 1 an entry is V[i] (E_k, or the centre's E_k − E_{k+o} = 0 added) or 2·V[i] (a bond's
+        # E_k + E_{k+o}); doubling is exact, so both carry their low part along
+        for a, b in zip(hi.tolist() + (2 * hi).tolist(), lo.tolist() + (2 * lo).tolist()):
             if low_of.setdefault(a, b) != b and not (a == 0.0 and b == 0.0):
                 low_of = None
                 break
@@ -214,12 +251,24 @@ def dd_matrix(kernel, n1: int, nd: int, n2: int, h, E, K, out: np.ndarray | None
             A._plan = pair_runs(run_plan(out, None, lower, upper, low_of))
             return A
         ab_lo = np.zeros(shape)
-        kernel.banded(n1, nd, n2, lo, ab_lo)
+        kernel.banded(n1, nd, n2, lo, ones, ab_lo)
         return DDBanded(out, ab_lo, lower, upper)
     ab_hi, ab_lo = np.zeros(shape), np.zeros(shape)
-    kernel.banded(n1, nd, n2, hi, ab_hi)
-    kernel.banded(n1, nd, n2, lo, ab_lo)
+    kernel.banded(n1, nd, n2, hi, ones, ab_hi)
+    kernel.banded(n1, nd, n2, lo, ones, ab_lo)
     return DDBanded(ab_hi, ab_lo, lower, upper)
+
+
+def _variable_matrix(kernel, n1: int, nd: int, n2: int, h, E: tuple, kappa_factor, out) -> DDBanded:
+    """The matrix for nodal moduli E = (hi, lo): the kernel's exact values (without E) as double-doubles,
+    times the E_k in double-double arithmetic, by the kernel's ``banded`` on a :class:`DDBand`."""
+    values = dd_from_values(kernel.values(Fraction(1), Fraction(h), Fraction(kappa_factor), Fraction))
+    lower, upper = kernel.bands(n1, nd, n2)
+    shape = (lower + upper + 1, kernel.size(n1, nd, n2))
+    ab_hi = out if out is not None and out.shape == shape and out.dtype == np.float64 else np.zeros(shape)
+    band = DDBand(ab_hi, np.zeros(shape))
+    kernel.banded(n1, nd, n2, DDArray(*values), DDArray(*E), band)
+    return DDBanded(band.hi, band.lo, lower, upper, dense=True)
 
 
 def dd_rhs(kernel, n1: int, nd: int, n2: int, fb, g, u0, ul) -> tuple[np.ndarray, np.ndarray]:

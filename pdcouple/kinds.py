@@ -84,12 +84,14 @@ def _system(k, ctx, values):
     import numpy as np
     from pdcouple.numeric.assemble import assemble
     from .kernels import kernel
-    from .model import geometry
+    from .loads import nodal_modulus
+    from .model import SolverOptions, geometry
     s = ctx.scene
-    problem = s.problem(k["bc"], "0")
+    problem = s.problem(k["bc"], s.problems[0].solution)
     disc = s.discretization(k["method"], k["delta"], k["m"])
     geo = geometry(problem, disc)
-    system = assemble(kernel(disc.method, problem.bc, disc.m, disc.kernel_variant), *geo.sizes, disc.h, problem.E,
+    E, _ = nodal_modulus(problem, disc.h, geo.n, SolverOptions())
+    system = assemble(kernel(disc.method, problem.bc, disc.m, disc.kernel_variant), *geo.sizes, disc.h, E,
                       np.zeros(geo.n + 1))
     return system.sparse()
 

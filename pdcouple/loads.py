@@ -126,7 +126,7 @@ def nodal_modulus(problem: Problem, h: Fraction, n: int, options: SolverOptions)
         f = evaluators.mpmath(expr)
         with mpmath.workdps(digits):
             step = mpmath.mpf(h.numerator) / h.denominator
-            exact_values = [f(k * step) for k in range(n + 1)]
+            exact_values = [_mpf(f(k * step)) for k in range(n + 1)]
             bad = [k for k, v in enumerate(exact_values)
                    if not (isinstance(v, mpmath.mpf) and mpmath.isfinite(v) and v > 0)]
             if not bad and options.arithmetic == "float64":
@@ -182,6 +182,17 @@ def _finite(field: str, text: str, options: SolverOptions, data: NodalData) -> N
     return data
 
 
+def _mpf(value):
+    """An mpmath callable's value as an mpf (a constant expression evaluates to a Python int); complex
+    and other values are left for the finiteness check to refuse."""
+    import mpmath
+    return mpmath.mpf(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else value
+
+
+def _as_mpf(f):
+    return lambda t: _mpf(f(t))
+
+
 def _converter(options: SolverOptions):
     if options.arithmetic == "exact":
         return lambda t: t
@@ -197,7 +208,7 @@ def _load(problem: Problem, h: Fraction, n: int, options: SolverOptions) -> Noda
         xs = np.arange(n + 1) * float(h)
         return NodalData(xs, load.numpy(load.fb)(xs), float(g), 0.0, 0.0, None)
     conv = _converter(options)
-    ff = load.exact(load.fb) if options.arithmetic == "exact" else load.mpmath(load.fb)
+    ff = load.exact(load.fb) if options.arithmetic == "exact" else _as_mpf(load.mpmath(load.fb))
     xs = np.array([conv(k * h) for k in range(n + 1)], dtype=object)
     return NodalData(xs, np.array([ff(t) for t in xs], dtype=object), conv(g), conv(Fraction(0)),
                      conv(Fraction(0)), None)
@@ -218,7 +229,7 @@ def _evaluate(problem: Problem, h: Fraction, n: int, options: SolverOptions) -> 
     if options.arithmetic == "exact":
         fu, ff, fd = man.exact(man.u), man.exact(man.fb), man.exact(man.flux)
     else:
-        fu, ff, fd = man.mpmath(man.u), man.mpmath(man.fb), man.mpmath(man.flux)
+        fu, ff, fd = (_as_mpf(man.mpmath(e)) for e in (man.u, man.fb, man.flux))
     conv = _converter(options)
     xs = np.array([conv(k * h) for k in range(n + 1)], dtype=object)
     L = conv(length)

@@ -40,8 +40,13 @@ from .model import Discretization, Geometry, Problem, SolverOptions, geometry
 
 def _assemble(problem: Problem, disc: Discretization, geo: Geometry, data: NodalData, options: SolverOptions):
     mod = kernel(disc.method, problem.bc, disc.m, disc.kernel_variant)
-    return assemble(mod, *geo.sizes, disc.h, problem.E, data.fb, data.g, data.u0, data.ul, options.arithmetic,
+    return assemble(mod, *geo.sizes, disc.h, data.E, data.fb, data.g, data.u0, data.ul, options.arithmetic,
                     disc.kappa_factor if disc.method != "FDM" else 1)
+
+
+def _dd_modulus(data: NodalData):
+    """The modulus the double-double residuals use: the exact constant, or the nodal E_k as (hi, lo)."""
+    return data.E_dd if data.E_dd is not None else data.E
 
 
 def _factor_and_solve(system, options: SolverOptions, keep_factors: bool, need_solution: bool, progress=None):
@@ -134,7 +139,7 @@ def solve_reference(problem: Problem, h: Fraction, options: SolverOptions, progr
         return Reference(geo, data, u, timings)
 
     def refine():
-        ref = refined_solve(system.kernel, *geo.sizes, h, problem.E, problem.E, system.ab,
+        ref = refined_solve(system.kernel, *geo.sizes, h, _dd_modulus(data), 1, system.ab,
                             dd_rhs(system.kernel, *geo.sizes, data.fb, data.g, data.u0, data.ul), lu=lu, x0=x0,
                             tol=REFERENCE_TOL, overwrite_ab=True, estimate_noise=True)
         hi, lo = two_sum(system.to_grid(ref.hi), system.to_grid(ref.lo))
@@ -188,7 +193,7 @@ class Solved:
 def _stable(problem, disc, geo, system, reference: Reference, timings: dict, lu):
     """Δ by the correction D = U − P u_FDM (numeric.delta.stable_delta), and u_CM = u_FDM + Δ."""
     t0 = time.perf_counter()
-    d, ref = stable_delta(system.kernel, geo.sizes, disc.h, problem.E, problem.E * disc.kappa_factor, system.ab,
+    d, ref = stable_delta(system.kernel, geo.sizes, disc.h, _dd_modulus(reference.data), disc.kappa_factor, system.ab,
                           dd_rhs(system.kernel, *geo.sizes, reference.data.fb, reference.data.g,
                                  reference.data.u0, reference.data.ul),
                           reference.u_dd, lu=lu, overwrite_ab=True, reference_error=reference.refinement["error"])

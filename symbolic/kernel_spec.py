@@ -3,7 +3,16 @@
 Input: a :class:`~symbolic.layouts.Layout`. Output: the exact coefficient table, the band widths,
 and one diagonal slice per (row block, term, stencil offset), with every row and column position
 a linear form in the sizes (n1, nd, n2); a block whose diagonal offset is not constant is a bug
-of the layout and raises. Each slice keeps the term it comes from (``note``), so the rendered line
+of the layout and raises.
+
+The modulus E(x) enters through the nodal values E_k (extensions §1), never as a typed
+coefficient: a first-derivative term (stress, Neumann row) is E_k · D u at its row's node k
+(``modulus = "k"``); a second-derivative term (finite-difference and peridynamic rows) is a sum of
+bonds, the weight w_o of the bond k → k + o multiplied by the bond average (E_k + E_{k+o})/2, i.e.
+E_{k±½} for the three-point row and κ_{k,l} = (E_k + E_l)/δ_k² for the peridynamic ones. Its
+off-diagonal entries are (w_o/2)(E_k + E_{k+o}) (``"bond"``) and its diagonal entry
+w_0 E_k + Σ_o (w_o/2)(E_k − E_{k+o}) (``"k"`` then ``"diff"``): for constant E the differences
+vanish exactly, so the entries are bit for bit those of w · E. Each slice keeps the term it comes from (``note``), so the rendered line
 states its exact value and origin. The spec also carries the layout's size rules
 (:func:`symbolic.layouts.size_rules`) and the signature (:func:`symbolic.provenance.expected_signature`:
 the generator's sources, its version and the canonical inputs).
@@ -21,6 +30,7 @@ __all__ = ["GENERATOR", "VERSION", "SCALE_NAMES", "Slice", "ClipOp", "FamilyOp",
            "describe", "signature"]
 
 SCALE_NAMES = ("1", "E/h", "E/h**2", "K/h", "K/h**2")
+HALF = sp.Rational(1, 2)
 
 
 def _scale_id(coefficient: str, derivative: int) -> int:
@@ -55,10 +65,13 @@ def _note(term: Term, offset: int, weight) -> str:
 
 @dataclass(frozen=True)
 class Slice:
-    """ab[diag, col : col + count] = V[coef]: one stencil weight along one row block.
+    """ab[diag, col : col + count] = V[coef] × (modulus at the rows' nodes): one stencil weight along
+    one row block.
 
-    With ``clip`` (the index of a :class:`ClipOp`), the rows that op handles are left out.
-    ``note`` names the term, its stencil weight and the node (relative to the row's node k).
+    ``modulus``: "" (no E), "k" (E_k), "bond" (E_k + E_{k+reach}) or "diff" (added: E_k − E_{k+reach});
+    ``node`` is the grid node of the block's first row. With ``clip`` (the index of a
+    :class:`ClipOp`), the rows that op handles are left out. ``note`` names the term, its stencil
+    weight and the node (relative to the row's node k).
     """
 
     diag: int
@@ -67,6 +80,9 @@ class Slice:
     coef: int
     clip: int | None = None
     note: str = ""
+    modulus: str = ""
+    node: tuple[int, int, int, int] = (0, 0, 0, 0)
+    reach: int = 0
 
 
 @dataclass(frozen=True)
@@ -75,7 +91,8 @@ class ClipOp:
 
     ``side`` "first": the first c = min(max(0, reach), count) rows, row t shifted by reach − t nodes
     into the copy; "last": the last c rows, row t shifted by −(reach − (count − 1 − t)). ``shifts``
-    maps a signed shift to the (offset, coefficient index) pairs of that stencil.
+    maps a signed shift to the (offset, coefficient index) pairs of that stencil; each entry is
+    multiplied by E_k at the row's node k = node + t.
     """
 
     index: int
@@ -86,12 +103,15 @@ class ClipOp:
     reach: tuple[int, int, int, int]
     shifts: tuple[tuple[int, tuple[tuple[int, int], ...]], ...]
     label: str = ""
+    node: tuple[int, int, int, int] = (0, 0, 0, 0)
 
 
 @dataclass(frozen=True)
 class FamilyOp:
     """Variable-horizon rows (VHCM, PD): V[table[q(k), o + m]] on diagonal diag(o), q(k) = min(k - lo, m, hi - k)
-    with ``ends`` = (lo, hi) as index code: (n1, n1 + nd) for VHCM, (0, n) for PD."""
+    with ``ends`` = (lo, hi) as index code: (n1, n1 + nd) for VHCM, (0, n) for PD. The table holds, for
+    o ≠ 0, half the bond weight (the entry is V · (E_k + E_{k+o})) and, for o = 0, the centre weight
+    (the entry is V · E_k plus the bonds' V · (E_k − E_{k+o}))."""
 
     row: tuple[int, int, int, int]
     first: tuple[int, int, int, int]
@@ -179,8 +199,8 @@ def describe(layout: Layout) -> KernelSpec:
             if term.family:
                 m = len(term.family)
                 weights = [dict(zip(s.offsets, s.weights)) for s in term.family]
-                ids = tuple(tuple(coef_id(term.factor * w[o], scale) if o in w else -1 for o in range(-m, m + 1))
-                            for w in weights)
+                ids = tuple(tuple(coef_id(term.factor * w[o] * (1 if o == 0 else HALF), scale) if o in w else -1
+                                  for o in range(-m, m + 1)) for w in weights)
                 family = FamilyOp(row, first, count, col0, ((-1,) * (2 * m + 1),) + ids, term_label(term),
                                   tuple(ANCHOR_CODE[e] for e in term.ends))
                 diags.extend(diag_base[3] - o for o in range(-m, m + 1))
@@ -200,13 +220,33 @@ def describe(layout: Layout) -> KernelSpec:
                 clip = nclip
                 reach = (_add(copies[term.copy].first.vector(), (0, 0, 0, -lo), _neg(first)) if side == "first"
                          else _add(last, (0, 0, 0, hi), _neg(copies[term.copy].last.vector())))
-                clips.append(ClipOp(nclip, side, diag_base[3], col0, count, reach, tuple(shifts), term_label(term)))
+                clips.append(ClipOp(nclip, side, diag_base[3], col0, count, reach, tuple(shifts), term_label(term),
+                                    first))
                 nclip += 1
-            for o, w in zip(term.stencil.offsets, term.stencil.weights):
+            if term.coefficient == "1":
+                modulus = ""
+            elif term.derivative == 1:
+                modulus = "k"
+            elif term.derivative == 2:
+                modulus = "bond"
+            else:
+                raise AssertionError(f"{layout.key}: no modulus rule for derivative {term.derivative}")
+            pairs = list(zip(term.stencil.offsets, term.stencil.weights))
+            if modulus == "bond":
+                pairs.sort(key=lambda p: p[0] != 0)   # the centre first: the bonds' differences add to it
+            for o, w in pairs:
                 d = diag_base[3] - o
-                slices.append(Slice(d, _add(col0, (0, 0, 0, o)), count, coef_id(term.factor * w, scale), clip,
-                                    _note(term, o, w)))
+                kind = "k" if modulus == "bond" and o == 0 else modulus
+                value = term.factor * w * (HALF if kind == "bond" else 1)
+                slices.append(Slice(d, _add(col0, (0, 0, 0, o)), count, coef_id(value, scale), clip,
+                                    _note(term, o, w), kind, first, o))
                 diags.append(d)
+            if modulus == "bond":
+                d0 = diag_base[3]
+                for o, w in pairs:
+                    if o:
+                        slices.append(Slice(d0, col0, count, coef_id(term.factor * w * HALF, scale), clip,
+                                            _note(term, o, w) + " (bond to the centre)", "diff", first, o))
         blocks.append(BlockSpec(block.title, block.equation, block.formula,
                                 f"{block.first} .. {block.last}", tuple(slices), family, tuple(clips)))
         if block.rhs != "0":

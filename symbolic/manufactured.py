@@ -138,6 +138,7 @@ def modulus(text: str, length, argument: str = "E", samples: int = 2048) -> sp.E
             t = mpmath.mpf(L.numerator) * i / (L.denominator * samples)
             try:
                 value = f(t)
+                value = mpmath.mpf(value) if isinstance(value, (int, float)) else value
             except (ZeroDivisionError, ValueError, OverflowError, TypeError):
                 value = None
             if not (isinstance(value, mpmath.mpf) and mpmath.isfinite(value) and value > 0):

@@ -20,7 +20,7 @@ from functools import lru_cache
 from pathlib import Path
 
 GENERATOR = "pdcouple.symbolic.codegen"
-VERSION = "3"
+VERSION = "4"
 GENERATOR_DIR = Path(__file__).resolve().parent
 GENERATOR_ROOTS = ("codegen.py",)
 CONTENT_PREFIX = b"# Content: sha256:"

@@ -5,9 +5,12 @@ line, inputs, generator digest and signature, the unknowns, rows and stencils in
 notation, DO NOT EDIT) and holds only numpy code and data: the exact coefficient table ``EXACT``
 beside the float literals ``COEFF`` (one printer, ``symbolic.printing``), the copy map ``COPIES``,
 the size rules ``SIZE_RULES``, and the functions ``size``, ``bands``, ``values``, ``banded``,
-``rhs``, ``to_grid``, ``copy_nodes`` and ``size_violation``. Each diagonal slice of ``banded``
-carries its exact value and scale and the term it comes from; the block comment above it names
-the row block and its equation in the paper. No timestamps or counters: rendering twice gives
+``rhs``, ``to_grid``, ``copy_nodes`` and ``size_violation``. ``banded`` takes the nodal moduli
+E_k and multiplies each entry by the modulus its slice names (E_k, a bond's E_k + E_{k+o}, or
+the centre's E_k − E_{k+o}: ``symbolic.kernel_spec``); it is written with slicing, indexing,
+``+``, ``-``, ``*`` and ``+=`` only, so any array type with those (float, object, double-double)
+fills the band. Each diagonal slice carries its exact value and scale and the term it comes
+from; the block comment above it names the row block and its equation in the paper. No timestamps or counters: rendering twice gives
 identical bytes. Main entry point: :func:`render`.
 """
 from __future__ import annotations
@@ -71,6 +74,10 @@ def _header(spec: KernelSpec, cached: bool) -> str:
                     seen.add(s.name)
                     lines.append(f"  {s}")
     lines += ["",
+              "E(x) enters as the nodal moduli E_k (extensions §1): a first-derivative term is E_k · D u, a second-",
+              "derivative term a sum of bonds w_o (E_k + E_{k+o})/2 (E_{k±½} in finite-difference rows, the bond",
+              "stiffness (E_k + E_l)/δ_k² in peridynamic ones); for a constant E, values(..., E=E) with E_k = 1.",
+              "",
               "API: size, bands, values, banded, rhs, to_grid, copy_nodes, size_violation; data EXACT, COEFF,",
               "SCALE_OF, COPIES, SIZE_FORM, SIZE_RULES (and CLIP*, FAMILY where the method needs them).",
               '"""']
@@ -129,13 +136,25 @@ def _tables(spec: KernelSpec) -> list[str]:
     return out
 
 
+def _modulus(s, lo: str, hi: str) -> str:
+    """The factor of a slice's entries at the nodes lo:hi of its rows."""
+    if s.modulus == "":
+        return ""
+    if s.modulus == "k":
+        return f" * E[{lo}:{hi}]"
+    sign = "+" if s.modulus == "bond" else "-"
+    return f" * (E[{lo}:{hi}] {sign} E[{lo} + {s.reach}:{hi} + {s.reach}])".replace("+ -", "- ")
+
+
 def _banded(spec: KernelSpec) -> list[str]:
     out = [
-        "def banded(n1, nd, n2, V, ab):",
+        "def banded(n1, nd, n2, V, E, ab):",
         '    """Fill ``ab`` (shape (LOWER + UPPER + 1, size), zeros) with ab[UPPER + i - j, j] = A[i, j].',
         "",
-        "    Each line fills one diagonal along one row block; its comment gives the entry (exact value ·",
-        "    scale), the term and stencil weight it comes from, and the node relative to the row's node k.",
+        "    ``V`` from :func:`values`; ``E`` the nodal moduli E_k at the grid nodes 0..n (ones when a constant",
+        "    E was folded into ``V``). Each line fills one diagonal along one row block; its comment gives the",
+        "    entry (exact value · scale), the term and stencil weight it comes from, and the node relative to",
+        "    the row's node k; a bond's entry is half its weight times E_k + E_{k+o}.",
         '    """',
         "    n = n1 + nd + n2",
     ]
@@ -151,12 +170,18 @@ def _banded(spec: KernelSpec) -> list[str]:
             out.append(f"    c{c.index} = min(max(0, {linear_code(c.reach)}), {linear_code(c.count)})"
                        f"  # rows at the {c.side} end whose window of {c.label} is moved (CLIP{c.index})")
         for s in b.slices:
-            col, cnt = linear_code(s.col), linear_code(s.count)
+            col, cnt, node = linear_code(s.col), linear_code(s.count), linear_code(s.node)
             lo, hi = col, f"{col} + {cnt}"
+            klo, khi = node, f"{node} + {cnt}"
             if s.clip is not None:
-                lo, hi = (f"{lo} + c{s.clip}", hi) if sides[s.clip] == "first" else (lo, f"{hi} - c{s.clip}")
+                if sides[s.clip] == "first":
+                    lo, klo = f"{lo} + c{s.clip}", f"{klo} + c{s.clip}"
+                else:
+                    hi, khi = f"{hi} - c{s.clip}", f"{khi} - c{s.clip}"
             diag = f"UPPER + {s.diag}" if s.diag >= 0 else f"UPPER - {-s.diag}"
-            out.append(f"    ab[{diag}, {lo}:{hi}] = V[{s.coef}]  # {value_text(spec, s.coef)}   {s.note}")
+            op = "+=" if s.modulus == "diff" else "="
+            out.append(f"    ab[{diag}, {lo}:{hi}] {op} V[{s.coef}]{_modulus(s, klo, khi)}  "
+                       f"# {value_text(spec, s.coef)}   {s.note}")
         for c in b.clips:
             col, cnt, reach = linear_code(c.col), linear_code(c.count), linear_code(c.reach)
             out.append(f"    # the c{c.index} rows left out above: {c.label} on the moved windows of CLIP{c.index}")
@@ -166,28 +191,40 @@ def _banded(spec: KernelSpec) -> list[str]:
                 out += [f"    for t in range({cnt} - c{c.index}, {cnt}):",
                         f"        shift = -({reach} - ({cnt} - 1 - t))"]
             out += [f"        for o, i in CLIP{c.index}[shift]:",
-                    f"            ab[UPPER {'+' if c.diag >= 0 else '-'} {abs(c.diag)} - o, {col} + t + o] = V[i]"]
+                    f"            ab[UPPER {'+' if c.diag >= 0 else '-'} {abs(c.diag)} - o, {col} + t + o] = "
+                    f"V[i] * E[{linear_code(c.node)} + t]"]
         if b.family:
             f = b.family
             out += [
                 f"    # {f.label}: row k uses the horizon q(k) h, q(k) = min(k - {f.ends[0]}, M, {f.ends[1]} - k) "
                 f"(eq. {b.equation}),",
-                "    # entry V[FAMILY[q(k), o + M]] on u_P at k + o, for |o| ≤ q(k) (values listed at FAMILY)",
+                "    # entries on the unknowns at k + o, |o| ≤ q(k): V[FAMILY[q, o + M]] · (E_k + E_{k+o}) off the",
+                "    # diagonal, V[FAMILY[q, M]] · E_k + Σ_o V[FAMILY[q, o + M]] · (E_k − E_{k+o}) on it (values at FAMILY)",
                 f"    k = np.arange({linear_code(f.first)}, {linear_code(f.first)} + {linear_code(f.count)})",
                 f"    q = np.minimum(np.minimum(k - {f.ends[0]}, M), {f.ends[1]} - k)",
                 f"    col = k - ({linear_code(f.first)}) + {linear_code(f.col)}",
-                "    Vo = np.asarray(V, dtype=object) if not isinstance(V, np.ndarray) else V",
                 "    # rows with the full horizon q = M are one contiguous run: plain diagonal slices;",
-                "    # only the (at most 2M - 2) rows with q < M near a and b go through the gather",
+                "    # only the (at most 2M - 2) rows with q < M near the ends of the run go through the gather",
                 "    bulk = np.flatnonzero(q == M)",
                 "    b0, b1 = (int(bulk[0]), int(bulk[-1]) + 1) if bulk.size else (0, 0)",
+                "    cb, kb, nb = (int(col[b0]), int(k[b0]), b1 - b0) if b1 > b0 else (0, 0, 0)",
                 "    edge = np.flatnonzero(q < M)",
+                "    ke, ce = k[edge], col[edge]",
+                f"    d0 = UPPER + {linear_code(_add(f.row, _neg(f.col)))}",
+                "    if nb:",
+                "        ab[d0, cb:cb + nb] = V[FAMILY[M, M]] * E[kb:kb + nb]",
+                "    ab[d0, ce] = V[FAMILY[q[edge], M]] * E[ke]",
                 "    for o in range(-M, M + 1):",
-                f"        d = UPPER + {linear_code(_add(f.row, _neg(f.col)))} - o",
-                "        if b1 > b0:",
-                "            ab[d, int(col[b0]) + o:int(col[b0]) + o + b1 - b0] = Vo[FAMILY[M, o + M]]",
+                "        if o == 0:",
+                "            continue",
+                "        if nb:",
+                "            w = V[FAMILY[M, o + M]]",
+                "            ab[d0 - o, cb + o:cb + o + nb] = w * (E[kb:kb + nb] + E[kb + o:kb + o + nb])",
+                "            ab[d0, cb:cb + nb] += w * (E[kb:kb + nb] - E[kb + o:kb + o + nb])",
                 "        sel = edge[q[edge] >= abs(o)]",
-                "        ab[d, col[sel] + o] = Vo[FAMILY[q[sel], o + M]]",
+                "        w = V[FAMILY[q[sel], o + M]]",
+                "        ab[d0 - o, col[sel] + o] = w * (E[k[sel]] + E[k[sel] + o])",
+                "        ab[d0, col[sel]] += w * (E[k[sel]] - E[k[sel] + o])",
             ]
     return out + ["    return ab", "", ""]
 
@@ -225,15 +262,19 @@ def _functions(spec: KernelSpec) -> list[str]:
         "    ))",
         "",
         "",
-        "def values(one, E, h, K, exact=None):",
+        "def values(one, h, kf, exact=None, E=None):",
         '    """Entry values V[i] in the number type of the arguments (float, Fraction, mpf, ...).',
         "",
-        "    ``exact`` converts an (numerator, denominator) pair; without it the float COEFF are used.",
+        "    ``banded`` multiplies V[i] by the nodal modulus its slice names; a constant modulus ``E`` may be",
+        "    folded in here instead (then ``banded`` takes E_k = 1). ``kf`` scales κ: K = κδ²/2 = kf · E",
+        "    (section 6.3). ``exact`` converts an (numerator, denominator) pair; without it the float COEFF",
+        "    are used.",
         '    """',
-        "    scales = (one, E / h, E / h**2, K / h, K / h**2)",
+        "    E = one if E is None else E",
+        "    scales = (one, E / h, E / h**2, kf * E / h, kf * E / h**2)",
         "    if exact is None:",
         "        return COEFF * np.array([scales[s] for s in SCALE_OF], dtype=float)",
-        "    return [exact(p, q) * scales[s] for (p, q), s in zip(EXACT, SCALE_OF)]",
+        "    return np.array([exact(p, q) * scales[s] for (p, q), s in zip(EXACT, SCALE_OF)], dtype=object)",
         "",
         "",
     ]

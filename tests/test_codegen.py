@@ -85,22 +85,27 @@ def test_every_slice_comment_states_its_entry(path):
     EXACT[i] and SCALES[SCALE_OF[i]], the value is the term's sign times its stencil weight, and the
     block comment above it names an equation."""
     mod = _shipped(path)
-    slice_line = re.compile(r"^    ab\[.*\] = V\[(\d+)\]  # (\S+(?: · \S+)?)   (-?)(?:[EK]·)?(\S+?)(?:: weight (\S+))? at k")
+    slice_line = re.compile(r"^    ab\[.*\] \+?= V\[(\d+)\](.*?)  # (\S+(?: · \S+)?)   (-?)(?:[EK]·)?(\S+?)"
+                            r"(?:: weight (\S+))? at k")
     block = None
     checked = 0
     for line in path.read_text().split("\n"):
         if line.startswith("    # eq. "):
             block = line
         match = slice_line.match(line)
-        if line.startswith("    ab[") and "= V[i]" not in line and "Vo[" not in line:
+        if line.startswith("    ab[") and "= V[i]" not in line and "V[FAMILY" not in line:
             assert match, line
         if not match:
             continue
-        i, text, sign, _, weight = match.groups()
+        i, modulus, text, sign, _, weight = match.groups()
         value, scale = _value(text)
         i = int(i)
         assert value == Fraction(*mod.EXACT[i]) and scale == PRETTY[mod.SCALES[mod.SCALE_OF[i]]], line
-        assert value == (-1 if sign else 1) * Fraction(weight or 1), line
+        # a bond's entry is half its weight times E_k ± E_{k+o} (symbolic.kernel_spec)
+        bond = re.fullmatch(r" \* \(E\[.*\] [-+] E\[.*\]\)", modulus) is not None
+        assert modulus in ("", ) or bond or re.fullmatch(r" \* E\[[^]]*\]", modulus), line
+        assert (scale == "") == (modulus == ""), line
+        assert value == (-1 if sign else 1) * Fraction(weight or 1) / (2 if bond else 1), line
         assert block is not None and re.match(r"    # eq\. ([0-9]|ext\. §)", block)
         checked += 1
     assert checked >= (2 if mod.METHOD == "PD" and mod.BC == "dirichlet" else 5)
@@ -333,14 +338,18 @@ def test_rows_equal_unknowns_and_band_matches(method):
         assert spec.lower <= m + 4 and spec.upper <= m + 4
 
 
-def test_every_entry_is_written_once():
-    """The diagonal slices of one module never overwrite each other."""
-    mod = _shipped(codegen.SHIPPED_DIR / "vhcm_mixed_m4.py")
-    n1, nd, n2 = 9, 11, 8
+@pytest.mark.parametrize("name", ["vhcm_mixed_m4", "pd_dirichlet_m3", "mscm_published_mixed_m4"])
+def test_every_entry_is_written_once(name):
+    """The diagonal slices of one module never overwrite each other: with E_k = 1 each entry is one
+    value V[i] (a bond's twice it; the centre's bond differences add zero), so the band is linear in V
+    and the band of a unit V[i] touches its own entries only."""
+    mod = _shipped(codegen.SHIPPED_DIR / f"{name}.py")
+    n1, nd, n2 = (9, 11, 8) if mod.METHOD != "PD" else (28, 0, 0)
     size = mod.size(n1, nd, n2)
+    ones = np.ones(n1 + nd + n2 + 1)
     ab = np.zeros((mod.LOWER + mod.UPPER + 1, size))
     V = np.arange(1, len(mod.COEFF) + 1, dtype=float)
-    mod.banded(n1, nd, n2, np.ones_like(V), ab)
+    mod.banded(n1, nd, n2, np.ones_like(V), ones, ab)
     count = np.count_nonzero(ab)
     ab2 = np.zeros_like(ab)
     hits = np.zeros_like(ab)
@@ -348,6 +357,6 @@ def test_every_entry_is_written_once():
         ab2[:] = 0
         W = np.zeros_like(V)
         W[i] = 1
-        mod.banded(n1, nd, n2, W, ab2)
-        hits += ab2
+        mod.banded(n1, nd, n2, W, ones, ab2)
+        hits += ab2 != 0
     assert np.count_nonzero(hits) == count and hits.max() == 1

@@ -56,3 +56,26 @@ def test_refusals_name_the_argument(argv, flag, capsys):
     assert main(BASE + ["--method=MDCM"] + argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"pdcouple: error: {flag}: ")
+
+
+@pytest.mark.parametrize("arithmetic", ["float64", "mpmath:40"])
+@pytest.mark.parametrize("reference", ["FDM", "PD"])
+def test_contract_command_with_variable_modulus_and_load(arithmetic, reference, capsys):
+    """The documented call, ``--key=value`` form: every method, E(x), a constant load (a constant
+    expression evaluates to a plain number in mpmath), both references."""
+    records = _records(["solve", "--method=MDCM,MSCM,VHCM,PD,FDM", "--bc=mixed", "--length=3",
+                        "--E=1 - (1/2)*exp(-200*(x - 3/2)**2)", "--load=1", "--traction=1", "--a=1", "--b=2",
+                        "--delta=1/16", "--m=4", "--variant=paper", f"--reference={reference}",
+                        f"--arithmetic={arithmetic}", "--json"], capsys)
+    assert [r["method"] for r in records] == ["MDCM", "MSCM", "VHCM", "PD", "FDM"]
+    assert all(r["reference"] == reference and r["max_error"] is None for r in records)
+    assert [r["patches"] for r in records] == [[["1", "2"]]] * 3 + [[], []]
+    position = {"PD": 3, "FDM": 4}
+    own = records[position[reference]]
+    assert own["max_abs_delta"] < 1e-20
+    # away from the dip of E the load is constant: local and nonlocal rows agree there (extensions §6),
+    # so the couplings (PD on the dip) follow PD, and FDM differs from PD by the dip's modeling error
+    other = records[position["FDM" if reference == "PD" else "PD"]]
+    assert other["max_abs_delta"] > 1e-3
+    couplings = records[:3]
+    assert all(r["max_abs_delta"] < 1e-12 for r in couplings) == (reference == "PD")

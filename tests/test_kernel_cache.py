@@ -37,7 +37,8 @@ def fresh(tmp_path, monkeypatch):
 
 def _matrix(mod):
     ab = np.zeros((mod.LOWER + mod.UPPER + 1, mod.size(*SIZES)))
-    return mod.banded(*SIZES, mod.values(1.0, 2.0, 0.125, 3.0), ab)
+    E = 1 + np.arange(sum(SIZES) + 1) / 7.0
+    return mod.banded(*SIZES, mod.values(1.0, 0.125, 1.5), E, ab)
 
 
 @pytest.fixture(scope="module")

@@ -61,7 +61,7 @@ def test_vhcm_node_horizons():
     n1, nd, n2 = 5, 9, 5
     size = mod.size(n1, nd, n2)
     ab = np.zeros((mod.LOWER + mod.UPPER + 1, size))
-    mod.banded(n1, nd, n2, mod.values(1.0, 1.0, 1.0, 1.0), ab)
+    mod.banded(n1, nd, n2, mod.values(1.0, 1.0, 1.0), np.ones(n1 + nd + n2 + 1), ab)
     dense = np.zeros((size, size))
     for d in range(ab.shape[0]):
         for j in range(size):

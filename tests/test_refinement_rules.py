@@ -24,9 +24,8 @@ def _system(method, bc, m, delta, solution="x**4", variant="text"):
 
 
 def _constants(case):
-    """h, E and the peridynamic modulus K = κ E of the case (K = E for FDM)."""
-    E = case.problem.E
-    return case.disc.h, E, E * case.disc.kappa_factor if case.disc.method != "FDM" else E
+    """h, E and the κ scaling of the case (K = κδ²/2 = kappa_factor · E; 1 for FDM)."""
+    return case.disc.h, case.problem.E, case.disc.kappa_factor if case.disc.method != "FDM" else 1
 
 
 def _entries(singles, pairs):
@@ -60,12 +59,12 @@ def test_paired_runs_cover_the_band_once(method, variant, bc, m):
 
 def test_paired_residual_is_double_double_accurate():
     case, sizes, _, system = _system("VHCM", "mixed", 6, Fraction(1, 10))
-    h, E, K = _constants(case)
-    A = dd_matrix(system.kernel, *sizes, h, E, K)
+    h, E, kf = _constants(case)
+    A = dd_matrix(system.kernel, *sizes, h, E, kf)
     assert A._diagonals()[1]
     exact_ab = np.zeros(A.hi.shape, dtype=object)
-    system.kernel.banded(*sizes, np.array(system.kernel.values(Fraction(1), E, h, K, Fraction), dtype=object),
-                         exact_ab)
+    system.kernel.banded(*sizes, system.kernel.values(Fraction(1), h, kf, Fraction, E=E),
+                         np.ones(sum(sizes) + 1, dtype=object), exact_ab)
     rng = np.random.default_rng(3)
     xh = rng.standard_normal(A.size)
     xl = xh * 2.0 ** -60 * rng.standard_normal(A.size)

@@ -58,16 +58,17 @@ def _int_matvec(ab: np.ndarray, lower: int, upper: int, X: np.ndarray) -> np.nda
     return acc
 
 
-def exact_refined_solve(mod, sizes, h, E, K, fb_exact, g, u0, ul, float_ab, offset=None, max_iter=40):
+def exact_refined_solve(mod, sizes, h, E, kf, fb_exact, g, u0, ul, float_ab, offset=None, max_iter=40):
     """Exact-residual iterative refinement; returns (X, S) with the solution = X · 2^-S exactly
     to the last correction (below 2^-120 |x|). ``offset`` (integers at scale S) is added to x."""
-    V = mod.values(Fraction(1), Fraction(E), Fraction(h), Fraction(K), Fraction)
+    V = mod.values(Fraction(1), Fraction(h), Fraction(kf), Fraction, E=Fraction(E))
     Q = math.lcm(*(v.denominator for v in V))
+    ones = np.ones(sum(sizes) + 1, dtype=object)
     lower, upper = mod.bands(*sizes)
     size = mod.size(*sizes)
     ab = np.zeros((lower + upper + 1, size), dtype=object)
     ab[:] = 0
-    mod.banded(*sizes, np.array([int(v * Q) for v in V], dtype=object), ab)
+    mod.banded(*sizes, np.array([int(v * Q) for v in V], dtype=object), ones, ab)
     b = np.zeros(size, dtype=object)
     b[:] = Fraction(0)
     mod.rhs(*sizes, np.asarray(fb_exact, dtype=object), Fraction(g), Fraction(u0), Fraction(ul), b)
@@ -100,13 +101,13 @@ def exact_refined(case):
     ref = reference(case)
     fmod = kernel("FDM", p.bc, d.m)
     fab = assemble(fmod, *fsizes, h, E, ref.data.fb, arithmetic="float64").ab
-    XF = exact_refined_solve(fmod, fsizes, h, E, E, data.fb, data.g, data.u0, data.ul, fab)
+    XF = exact_refined_solve(fmod, fsizes, h, E, 1, data.fb, data.g, data.u0, data.ul, fab)
     XF = fmod.to_grid(*fsizes, XF)
     cmod = kernel(d.method, p.bc, d.m, d.kernel_variant)
     sizes = grid_sizes(case)
     cab = assemble(cmod, *sizes, h, E, ref.data.fb, arithmetic="float64", kappa_factor=d.kappa_factor).ab
     offset = XF[copy_nodes(cmod, *sizes)]
-    XC = exact_refined_solve(cmod, sizes, h, E, E * d.kappa_factor, data.fb, data.g, data.u0,
+    XC = exact_refined_solve(cmod, sizes, h, E, d.kappa_factor, data.fb, data.g, data.u0,
                              data.ul, cab, offset=offset)
     diff = cmod.to_grid(*sizes, XC) - XF
     values = np.array([int(v) / (1 << S_BITS) for v in diff], dtype=float)
@@ -175,7 +176,7 @@ def test_double_double_matrix_is_the_exact_matrix_rounded():
     sizes = grid_sizes(case)
     mod = kernel("VHCM", "mixed", 3)
     h, E = case.disc.h, case.problem.E
-    A = dd_matrix(mod, *sizes, h, E, E)
+    A = dd_matrix(mod, *sizes, h, E, 1)
     exact = assemble(mod, *sizes, h, E, np.zeros(sum(sizes) + 1, dtype=object), arithmetic="exact").ab
     for d in range(exact.shape[0]):
         for j in range(0, exact.shape[1], 7):
