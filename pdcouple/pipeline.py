@@ -1,8 +1,11 @@
 """One (problem, discretization, options) solved end to end: Δ(x) (eq. 65), Δ_max (eq. 66), the error.
 
-:func:`solve_reference` solves the FDM reference of a problem on one grid (shared by every method
-on that grid, whatever δ and m); :func:`run` solves the coupled system and computes
-Δ = u_CM − u_FDM, its signed maximum and max |u_CM − u|, timing each stage.
+:func:`solve_reference` solves the reference of a problem on one grid: the FDM solution (shared by
+every method on that grid, whatever δ and m) or, with ``options.reference = "PD"``, the whole-bar
+peridynamic one of horizon δ = m h (extensions §4, §6; shared by the methods with the same h and m);
+:func:`run` solves the method's system and computes Δ = u_method − u_reference on the grid nodes,
+its signed maximum and max |u_method − u|, timing each stage. The cancellation-safe Δ below works
+against either reference: P copies the reference's grid values onto the method's copies.
 
 In float64 Δ is computed by default by the cancellation-safe path (``delta_method = "stable"``,
 :mod:`pdcouple.numeric.delta`): the FDM reference is refined to double-double accuracy and the
@@ -37,8 +40,13 @@ from .model import Discretization, Geometry, Problem, SolverOptions, geometry
 
 def _assemble(problem: Problem, disc: Discretization, geo: Geometry, data: NodalData, options: SolverOptions):
     mod = kernel(disc.method, problem.bc, disc.m, disc.kernel_variant)
-    return assemble(mod, *geo.sizes, disc.h, problem.E, data.fb, data.g, data.u0, data.ul, options.arithmetic,
+    return assemble(mod, *geo.sizes, disc.h, data.E, data.fb, data.g, data.u0, data.ul, options.arithmetic,
                     disc.kappa_factor if disc.method != "FDM" else 1)
+
+
+def _dd_modulus(data: NodalData):
+    """The modulus the double-double residuals use: the exact constant, or the nodal E_k as (hi, lo)."""
+    return data.E_dd if data.E_dd is not None else data.E
 
 
 def _factor_and_solve(system, options: SolverOptions, keep_factors: bool, need_solution: bool, progress=None):
@@ -103,9 +111,18 @@ class Reference:
         return f"Reference(sizes={self.geometry.sizes}, refined={self.refined})"
 
 
-def solve_reference(problem: Problem, h: Fraction, options: SolverOptions, progress=None) -> Reference:
-    """The FDM solution of ``problem`` on the grid of spacing ``h``."""
-    disc = Discretization(method="FDM", delta=h, m=1)
+def reference_discretization(h: Fraction, options: SolverOptions, m: int = 1) -> Discretization:
+    """The reference's discretization on the grid of spacing ``h``: FDM, or PD with m = δ/h (its horizon
+    is the method's δ = m h, extensions §4)."""
+    if options.reference == "PD":
+        return Discretization(method="PD", delta=h * m, m=m)
+    return Discretization(method="FDM", delta=h, m=1)
+
+
+def solve_reference(problem: Problem, h: Fraction, options: SolverOptions, progress=None, m: int = 1) -> Reference:
+    """The reference solution of ``problem`` on the grid of spacing ``h`` (``options.reference``:
+    FDM, or PD with horizon m h)."""
+    disc = reference_discretization(h, options, m)
     geo = geometry(problem, disc, options)
     timings: dict = {}
     with precision(options):
@@ -122,7 +139,7 @@ def solve_reference(problem: Problem, h: Fraction, options: SolverOptions, progr
         return Reference(geo, data, u, timings)
 
     def refine():
-        ref = refined_solve(system.kernel, *geo.sizes, h, problem.E, problem.E, system.ab,
+        ref = refined_solve(system.kernel, *geo.sizes, h, _dd_modulus(data), 1, system.ab,
                             dd_rhs(system.kernel, *geo.sizes, data.fb, data.g, data.u0, data.ul), lu=lu, x0=x0,
                             tol=REFERENCE_TOL, overwrite_ab=True, estimate_noise=True)
         hi, lo = two_sum(system.to_grid(ref.hi), system.to_grid(ref.lo))
@@ -176,7 +193,7 @@ class Solved:
 def _stable(problem, disc, geo, system, reference: Reference, timings: dict, lu):
     """Δ by the correction D = U − P u_FDM (numeric.delta.stable_delta), and u_CM = u_FDM + Δ."""
     t0 = time.perf_counter()
-    d, ref = stable_delta(system.kernel, geo.sizes, disc.h, problem.E, problem.E * disc.kappa_factor, system.ab,
+    d, ref = stable_delta(system.kernel, geo.sizes, disc.h, _dd_modulus(reference.data), disc.kappa_factor, system.ab,
                           dd_rhs(system.kernel, *geo.sizes, reference.data.fb, reference.data.g,
                                  reference.data.u0, reference.data.ul),
                           reference.u_dd, lu=lu, overwrite_ab=True, reference_error=reference.refinement["error"])
@@ -194,7 +211,7 @@ def run(problem: Problem, disc: Discretization, options: SolverOptions, referenc
     geo = geometry(problem, disc, options)
     timings: dict = {}
     if reference is None:
-        reference = solve_reference(problem, disc.h, options, progress)
+        reference = solve_reference(problem, disc.h, options, progress, disc.m)
         timings.update({f"reference_{k}": v for k, v in reference.timings.items()})
     info = None
     stable_path = options.arithmetic == "float64" and options.delta_method == "stable"
@@ -218,7 +235,7 @@ def run(problem: Problem, disc: Discretization, options: SolverOptions, referenc
             u_fdm = reference.u if u_fdm is None else u_fdm
             d = difference(u_cm, u_fdm)
         dmax, imax = signed_max(d)
-        err = max_abs(u_cm - reference.data.u)
+        err = max_abs(u_cm - reference.data.u) if reference.data.u is not None else None
         largest = max_abs(d)
         timings["delta"] = time.perf_counter() - t0
     timings["total"] = time.perf_counter() - start

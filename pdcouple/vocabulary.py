@@ -23,6 +23,8 @@ FIELDS = {
     "E": ("--E", "bar", "E"),
     "bc": ("--bc", "boundary", "right"),
     "solution": ("--solution", "load", "solution"),
+    "body_force": ("--load", "load", "body_force"),
+    "traction": ("--traction", "load", "traction"),
     "a": ("--a", "nonlocal", "a"),
     "b": ("--b", "nonlocal", "b"),
     "patches": ("--a", "nonlocal", "a"),
@@ -32,6 +34,7 @@ FIELDS = {
     "variant": ("--variant", "methods", "variant"),
     "arithmetic": ("--arithmetic", "methods", "arithmetic"),
     "delta_method": ("--delta-method", "methods", "delta_method"),
+    "reference": ("--reference", "methods", "reference"),
     "kappa_factor": ("--kappa-factor", "kappa", "c"),
 }
 
