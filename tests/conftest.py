@@ -1,9 +1,19 @@
-"""Shared fixtures and settings for the test suite: tests write only under tmp_path."""
+"""Shared fixtures and settings for the test suite: tests write only under temporary directories."""
+import shutil
+import tempfile
+
 import pytest
 from hypothesis import settings
+from hypothesis.configuration import set_hypothesis_home_dir
 
 settings.register_profile("pdcouple", database=None)
 settings.load_profile("pdcouple")
+_HYPOTHESIS_HOME = tempfile.mkdtemp(prefix="pdcouple-hypothesis-")
+set_hypothesis_home_dir(_HYPOTHESIS_HOME)       # its caches, never in the working tree
+
+
+def pytest_unconfigure(config):
+    shutil.rmtree(_HYPOTHESIS_HOME, ignore_errors=True)
 
 
 @pytest.fixture(autouse=True)
