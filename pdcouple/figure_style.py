@@ -116,3 +116,15 @@ def finish_axes(ax) -> None:
     if ax.get_xscale() == "linear":
         ax.xaxis.set_major_locator(MaxNLocator(nbins=5, steps=[1, 2, 2.5, 5, 10]))
         ax.margins(x=0.02)
+
+
+def to_bytes(fig) -> dict:
+    """{'png': bytes, 'pdf': bytes}: PNG at :data:`DPI`, vector PDF without a creation date (byte-reproducible)."""
+    import io
+    out = {}
+    with rc():
+        for fmt in ("png", "pdf"):
+            buffer = io.BytesIO()
+            fig.savefig(buffer, format=fmt, dpi=DPI, metadata={"CreationDate": None} if fmt == "pdf" else None)
+            out[fmt] = buffer.getvalue()
+    return out

@@ -26,7 +26,6 @@ The fixed m and δ of fig11–14 come from ``[study]``.
 """
 from __future__ import annotations
 
-import io
 from fractions import Fraction
 
 import numpy as np
@@ -284,14 +283,7 @@ def draw(name: str, scene, ctx, values: dict):
 
 def render(name: str, scene, b, values) -> dict:
     """Draw figure ``name``; return {'png': bytes, 'pdf': bytes} (PNG at 300 dpi, vector PDF)."""
-    fig = draw(name, scene, b, values)
-    out = {}
-    with st.rc():
-        for fmt in ("png", "pdf"):
-            buffer = io.BytesIO()
-            fig.savefig(buffer, format=fmt, dpi=st.DPI, metadata={"CreationDate": None} if fmt == "pdf" else None)
-            out[fmt] = buffer.getvalue()
-    return out
+    return st.to_bytes(draw(name, scene, b, values))
 
 
 class Figure:

@@ -10,7 +10,6 @@ interfaces a and b are the thin vertical lines of every figure, the overlaps [a 
 """
 from __future__ import annotations
 
-import io
 
 import numpy as np
 
@@ -50,10 +49,4 @@ def draw(snapshots: np.ndarray, x: np.ndarray, times: np.ndarray, scene, delta, 
 
 def render(fig) -> dict:
     """{'png': bytes, 'pdf': bytes} of a figure from :func:`draw`."""
-    out = {}
-    with st.rc():
-        for fmt in ("png", "pdf"):
-            buffer = io.BytesIO()
-            fig.savefig(buffer, format=fmt, dpi=st.DPI, metadata={"CreationDate": None} if fmt == "pdf" else None)
-            out[fmt] = buffer.getvalue()
-    return out
+    return st.to_bytes(fig)
