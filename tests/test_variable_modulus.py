@@ -9,7 +9,6 @@ the refusal of moduli that are not positive and finite on the closed bar.
 """
 from __future__ import annotations
 
-import math
 from fractions import Fraction
 
 import numpy as np
