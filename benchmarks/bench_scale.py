@@ -58,7 +58,7 @@ def _numeric_pipeline(case, method: str) -> tuple[dict, int]:
     sizes_f = geometry(problem, Discretization(method="FDM", delta=h, m=1), options).sizes
     data = nodal_data(problem, h, sum(sizes_f), options)
     lap("loads")
-    ref = assemble(kernel("FDM", bc, disc.m), *sizes_f, h, E, data.fb, data.g, data.u0, data.ul)
+    ref = assemble(kernel("FDM", bc, disc.m), sizes_f, h, E, data.fb, data.g, data.u0, data.ul)
     lap("ref_assemble")
     u_fdm = ref.to_grid(solve(ref))
     del ref
@@ -66,7 +66,7 @@ def _numeric_pipeline(case, method: str) -> tuple[dict, int]:
     dofs = len(u_fdm)
     if method != "FDM":
         sizes = geometry(problem, disc, options).sizes
-        system = assemble(kernel(method, bc, disc.m, disc.kernel_variant), *sizes, h, E, data.fb, data.g,
+        system = assemble(kernel(method, bc, disc.m, disc.kernel_variant), sizes, h, E, data.fb, data.g,
                           data.u0, data.ul, options.arithmetic, disc.kappa_factor)
         lap("assemble")
         u_cm = system.to_grid(solve(system))

@@ -160,7 +160,7 @@ def _matrix(method, variant, bc, delta, m):
     c = _case(method, bc, delta, m, variant=variant)
     geo = geometry(c.problem, c.disc, c.options)
     mod = kernel(method, bc, m, c.disc.kernel_variant)
-    return assemble(mod, *geo.sizes, c.disc.h, c.problem.E, np.zeros(geo.n + 1)).sparse()
+    return assemble(mod, geo.sizes, c.disc.h, c.problem.E, np.zeros(geo.n + 1)).sparse()
 
 
 def _cond(matrix) -> tuple[float, float]:

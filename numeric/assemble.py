@@ -22,9 +22,7 @@ class System:
     """A banded linear system A U = r of one method on one grid."""
 
     kernel: ModuleType
-    n1: int
-    nd: int
-    n2: int
+    sizes: tuple[int, ...]
     h: object
     ab: np.ndarray
     lower: int
@@ -38,10 +36,10 @@ class System:
 
     @property
     def n(self) -> int:
-        return self.n1 + self.nd + self.n2
+        return sum(self.sizes)
 
     def to_grid(self, U) -> np.ndarray:
-        return self.kernel.to_grid(self.n1, self.nd, self.n2, np.asarray(U) if not isinstance(U, np.ndarray) else U)
+        return self.kernel.to_grid(*self.sizes, np.asarray(U) if not isinstance(U, np.ndarray) else U)
 
     def sparse(self):
         """The matrix as scipy.sparse CSR (float64 systems)."""
@@ -84,9 +82,10 @@ def nodal_moduli(E, n: int, conv, dtype) -> tuple[object, np.ndarray]:
     return None, np.array([conv(v) for v in E], dtype=object)
 
 
-def assemble(kernel: ModuleType, n1: int, nd: int, n2: int, h, E, fb, g=0, u0=0, ul=0,
+def assemble(kernel: ModuleType, sizes: tuple[int, ...], h, E, fb, g=0, u0=0, ul=0,
              arithmetic: str = "float64", kappa_factor=1) -> System:
-    """Assemble the kernel's system on sizes (n1, nd, n2) with spacing h and modulus E.
+    """Assemble the kernel's system on sizes (n1, nd, n2) (the 2P + 1 sizes of a kernel of P patches,
+    extensions §3) with spacing h and modulus E.
 
     ``E`` is a number (a constant modulus) or the array of E_k = E(x_k) at the grid nodes 0..n;
     ``fb`` holds f_b at the grid nodes 0..n (an array of floats, Fractions or mpf); ``g`` is the
@@ -96,21 +95,22 @@ def assemble(kernel: ModuleType, n1: int, nd: int, n2: int, h, E, fb, g=0, u0=0,
     """
     conv, exact = number_type(arithmetic)
     dtype = float if arithmetic == "float64" else object
-    constant, moduli = nodal_moduli(E, n1 + nd + n2, conv, dtype)
+    sizes = tuple(sizes)
+    constant, moduli = nodal_moduli(E, sum(sizes), conv, dtype)
     V = kernel.values(conv(1), conv(h), conv(kappa_factor), exact, E=constant)
     h = conv(h)
-    size = kernel.size(n1, nd, n2)
-    lower, upper = kernel.bands(n1, nd, n2)
+    size = kernel.size(*sizes)
+    lower, upper = kernel.bands(*sizes)
     ab = np.zeros((lower + upper + 1, size), dtype=dtype)
     if dtype is object:
         ab[:] = conv(0)
         V = np.asarray(V, dtype=object)
-    kernel.banded(n1, nd, n2, V, moduli, ab)
+    kernel.banded(*sizes, V, moduli, ab)
     rhs = np.zeros(size, dtype=dtype)
     if dtype is object:
         rhs[:] = conv(0)
         fb = np.asarray([conv(v) for v in fb], dtype=object)
     else:
         fb = np.asarray(fb, dtype=float)
-    kernel.rhs(n1, nd, n2, fb, conv(g), conv(u0), conv(ul), rhs)
-    return System(kernel, n1, nd, n2, h, ab, lower, upper, rhs, arithmetic)
+    kernel.rhs(*sizes, fb, conv(g), conv(u0), conv(ul), rhs)
+    return System(kernel, sizes, h, ab, lower, upper, rhs, arithmetic)

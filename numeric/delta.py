@@ -85,12 +85,12 @@ def max_abs(values: np.ndarray):
     return float(np.max(np.abs(values)))
 
 
-def copy_nodes(kernel, n1: int, nd: int, n2: int) -> np.ndarray:
+def copy_nodes(kernel, sizes: tuple[int, ...]) -> np.ndarray:
     """Grid node of every unknown (the map P of the copies, eqs. 32 and 49), as the kernel states it."""
-    return np.asarray(kernel.copy_nodes(n1, nd, n2))
+    return np.asarray(kernel.copy_nodes(*sizes))
 
 
-def stable_delta(kernel, sizes: tuple[int, int, int], h, E, kappa_factor, ab_float: np.ndarray, b: tuple,
+def stable_delta(kernel, sizes: tuple[int, ...], h, E, kappa_factor, ab_float: np.ndarray, b: tuple,
                  u_fdm: tuple[np.ndarray, np.ndarray], lu=None,
                  overwrite_ab: bool = False, reference_error: float = 0.0) -> tuple[np.ndarray, Refinement]:
     """Δ on the grid (float) from the correction D of ``U = P u_F + D`` (module docstring).
@@ -105,7 +105,7 @@ def stable_delta(kernel, sizes: tuple[int, int, int], h, E, kappa_factor, ab_flo
     to max(CORRECTION_TOL · |D|, reference_error) and no further.
     """
     lu, A = factors_and_matrix(kernel, sizes, h, E, kappa_factor, ab_float, lu, overwrite_ab)
-    nodes = copy_nodes(kernel, *sizes)
+    nodes = copy_nodes(kernel, sizes)
     offset = (u_fdm[0][nodes], u_fdm[1][nodes])
     del nodes
     # b − A P u_F here (as refine would with ``offset``), so that b, P u_F and the node map are

@@ -27,14 +27,14 @@ PACKAGE = "pdcouple.numeric._generated"
 SHIPPED_DIR = Path(__file__).resolve().parent / "_generated"
 
 
-def _verified_code(path: Path, method: str, bc: str, m: int, variant: str):
+def _verified_code(path: Path, method: str, bc: str, m: int, variant: str, patches: int = 1):
     """The compiled code of the bytes of ``path``, read once, if they verify."""
     try:
         data = path.read_bytes()
     except OSError as exc:
         raise KernelMismatch(f"{path}: cannot be read ({exc.strerror or exc})") from None
     try:
-        text = verify_source(data, method, bc, m, variant)
+        text = verify_source(data, method, bc, m, variant, patches=patches)
     except KernelMismatch as exc:
         raise KernelMismatch(f"{path}: {exc}") from None
     try:
@@ -43,26 +43,28 @@ def _verified_code(path: Path, method: str, bc: str, m: int, variant: str):
         raise KernelMismatch(f"{path}: does not compile ({exc})") from None
 
 
-def _execute(code, module: ModuleType, expected: tuple) -> ModuleType:
+def _execute(code, module: ModuleType, expected: tuple, patches: int = 1) -> ModuleType:
     try:
         exec(code, module.__dict__)
     except Exception as exc:
         raise KernelMismatch(f"{module.__file__}: raised {type(exc).__name__} while executing: {exc}") from None
     method, bc, variant, m = expected
     found = tuple(getattr(module, k, None) for k in ("METHOD", "BC", "VARIANT", "M"))
-    if found != (method, bc, variant, m):
-        raise KernelMismatch(f"{module.__file__}: defines {found}, not the inputs {expected}")
+    if found != (method, bc, variant, m) or getattr(module, "PATCHES", 1) != patches:
+        raise KernelMismatch(f"{module.__file__}: defines {found} with {getattr(module, 'PATCHES', 1)} patches, "
+                             f"not the inputs {expected} with {patches}")
     return module
 
 
-def load_verified(path: str | Path, method: str, bc: str, m: int, variant: str = "text") -> ModuleType:
+def load_verified(path: str | Path, method: str, bc: str, m: int, variant: str = "text",
+                  patches: int = 1) -> ModuleType:
     """A fresh module executed from the verified bytes of ``path``; KernelMismatch otherwise."""
     path = Path(path)
     expected = canonical_inputs(method, bc, m, variant)
-    code = _verified_code(path, method, bc, m, variant)
-    module = ModuleType(f"pdcouple_kernel_{kernel_name(method, bc, expected[3], expected[2])}")
+    code = _verified_code(path, method, bc, m, variant, patches)
+    module = ModuleType(f"pdcouple_kernel_{kernel_name(method, bc, expected[3], expected[2], patches)}")
     module.__file__ = str(path)
-    return _execute(code, module, expected)
+    return _execute(code, module, expected, patches)
 
 
 def shipped_kernel(method: str, bc: str, m: int, variant: str = "text") -> ModuleType | None:
@@ -110,7 +112,7 @@ class VerifiedFinder(importlib.abc.MetaPathFinder):
             return None
         inputs = parse_kernel_name(leaf)
         file = SHIPPED_DIR / f"{leaf}.py"
-        if inputs is None or kernel_name(*inputs[:3], inputs[3]) != leaf or not file.is_file():
+        if inputs is None or len(inputs) != 4 or kernel_name(*inputs[:3], inputs[3]) != leaf or not file.is_file():
             return None
         return importlib.util.spec_from_file_location(fullname, file, loader=_VerifiedLoader(file, inputs))
 

@@ -136,7 +136,7 @@ def refine(lu, A: DDBanded, b: tuple, offset: tuple | None = None,
     return result
 
 
-def factors_and_matrix(kernel, sizes: tuple[int, int, int], h, E, kappa_factor, ab_float: np.ndarray,
+def factors_and_matrix(kernel, sizes: tuple[int, ...], h, E, kappa_factor, ab_float: np.ndarray,
                        lu=None, overwrite_ab: bool = False) -> tuple[object, DDBanded]:
     """(float factors, double-double matrix) of a kernel's system, in that order.
 
@@ -152,10 +152,10 @@ def factors_and_matrix(kernel, sizes: tuple[int, int, int], h, E, kappa_factor, 
     if lu is None:
         lu = SegmentedLU(np.asarray(ab_float, dtype=float), *kernel.bands(*sizes))
     out = ab_float if overwrite_ab and isinstance(ab_float, np.ndarray) and ab_float.dtype == np.float64 else None
-    return lu, dd_matrix(kernel, *sizes, h, E, kappa_factor, out=out)
+    return lu, dd_matrix(kernel, sizes, h, E, kappa_factor, out=out)
 
 
-def refined_solve(kernel, n1: int, nd: int, n2: int, h, E, kappa_factor, ab_float: np.ndarray,
+def refined_solve(kernel, sizes: tuple[int, ...], h, E, kappa_factor, ab_float: np.ndarray,
                   b: tuple, offset: tuple | None = None, tol: float = REFERENCE_TOL, lu=None,
                   x0: np.ndarray | None = None, overwrite_ab: bool = False,
                   estimate_noise: bool = False) -> Refinement:
@@ -163,5 +163,5 @@ def refined_solve(kernel, n1: int, nd: int, n2: int, h, E, kappa_factor, ab_floa
     (see :func:`refine`; factors and ``overwrite_ab`` as in :func:`factors_and_matrix`)."""
     if lu is None:
         x0 = None                        # x0 is only valid with the caller's factors
-    lu, A = factors_and_matrix(kernel, (n1, nd, n2), h, E, kappa_factor, ab_float, lu, overwrite_ab)
+    lu, A = factors_and_matrix(kernel, sizes, h, E, kappa_factor, ab_float, lu, overwrite_ab)
     return refine(lu, A, b, offset, tol=tol, x0=x0, estimate_noise=estimate_noise)

@@ -213,7 +213,7 @@ class DDBanded:
         return acc, comp
 
 
-def dd_matrix(kernel, n1: int, nd: int, n2: int, h, E, kappa_factor=1, out: np.ndarray | None = None) -> DDBanded:
+def dd_matrix(kernel, sizes: tuple[int, ...], h, E, kappa_factor=1, out: np.ndarray | None = None) -> DDBanded:
     """The kernel's matrix with its exact entries (``values(..., exact=Fraction)``) as double-doubles.
 
     ``h`` and ``kappa_factor`` (K = κδ²/2 = kappa_factor · E) are exact rationals; ``E`` is a constant
@@ -229,16 +229,16 @@ def dd_matrix(kernel, n1: int, nd: int, n2: int, h, E, kappa_factor=1, out: np.n
     the ``hi`` band alone and the ``lo`` band is not built (``lo`` is then None).
     """
     if isinstance(E, tuple):
-        return _variable_matrix(kernel, n1, nd, n2, h, E, kappa_factor, out)
+        return _variable_matrix(kernel, sizes, h, E, kappa_factor, out)
     one, h, E, kf = Fraction(1), Fraction(h), Fraction(E), Fraction(kappa_factor)
     hi, lo = dd_from_values(kernel.values(one, h, kf, Fraction, E=E))
-    ones = np.ones(n1 + nd + n2 + 1)     # E folded into the values: banded is then linear in them, exactly
-    lower, upper = kernel.bands(n1, nd, n2)
-    shape = (lower + upper + 1, kernel.size(n1, nd, n2))
+    ones = np.ones(sum(sizes) + 1)     # E folded into the values: banded is then linear in them, exactly
+    lower, upper = kernel.bands(*sizes)
+    shape = (lower + upper + 1, kernel.size(*sizes))
     if out is not None:
         if out.shape != shape or out.dtype != np.float64:
             raise ValueError(f"out must be a float64 band of shape {shape}")
-        kernel.banded(n1, nd, n2, hi, ones, out)
+        kernel.banded(*sizes, hi, ones, out)
         low_of = {}
         # with E_k = 1 an entry is V[i] (E_k, or the centre's E_k − E_{k+o} = 0 added) or 2·V[i] (a bond's
         # E_k + E_{k+o}); doubling is exact, so both carry their low part along
@@ -251,27 +251,27 @@ def dd_matrix(kernel, n1: int, nd: int, n2: int, h, E, kappa_factor=1, out: np.n
             A._plan = pair_runs(run_plan(out, None, lower, upper, low_of))
             return A
         ab_lo = np.zeros(shape)
-        kernel.banded(n1, nd, n2, lo, ones, ab_lo)
+        kernel.banded(*sizes, lo, ones, ab_lo)
         return DDBanded(out, ab_lo, lower, upper)
     ab_hi, ab_lo = np.zeros(shape), np.zeros(shape)
-    kernel.banded(n1, nd, n2, hi, ones, ab_hi)
-    kernel.banded(n1, nd, n2, lo, ones, ab_lo)
+    kernel.banded(*sizes, hi, ones, ab_hi)
+    kernel.banded(*sizes, lo, ones, ab_lo)
     return DDBanded(ab_hi, ab_lo, lower, upper)
 
 
-def _variable_matrix(kernel, n1: int, nd: int, n2: int, h, E: tuple, kappa_factor, out) -> DDBanded:
+def _variable_matrix(kernel, sizes: tuple[int, ...], h, E: tuple, kappa_factor, out) -> DDBanded:
     """The matrix for nodal moduli E = (hi, lo): the kernel's exact values (without E) as double-doubles,
     times the E_k in double-double arithmetic, by the kernel's ``banded`` on a :class:`DDBand`."""
     values = dd_from_values(kernel.values(Fraction(1), Fraction(h), Fraction(kappa_factor), Fraction))
-    lower, upper = kernel.bands(n1, nd, n2)
-    shape = (lower + upper + 1, kernel.size(n1, nd, n2))
+    lower, upper = kernel.bands(*sizes)
+    shape = (lower + upper + 1, kernel.size(*sizes))
     ab_hi = out if out is not None and out.shape == shape and out.dtype == np.float64 else np.zeros(shape)
     band = DDBand(ab_hi, np.zeros(shape))
-    kernel.banded(n1, nd, n2, DDArray(*values), DDArray(*E), band)
+    kernel.banded(*sizes, DDArray(*values), DDArray(*E), band)
     return DDBanded(band.hi, band.lo, lower, upper, dense=True)
 
 
-def dd_rhs(kernel, n1: int, nd: int, n2: int, fb, g, u0, ul) -> tuple[np.ndarray, np.ndarray]:
+def dd_rhs(kernel, sizes: tuple[int, ...], fb, g, u0, ul) -> tuple[np.ndarray, np.ndarray]:
     """The load vector in double-double; ``fb`` is a float array or a pair (hi, lo) of arrays, the
     scalars are floats, Fractions or (hi, lo) pairs."""
     def pair(v):
@@ -280,8 +280,8 @@ def dd_rhs(kernel, n1: int, nd: int, n2: int, fb, g, u0, ul) -> tuple[np.ndarray
         return dd_from_fraction(v) if isinstance(v, (Fraction, int)) else (float(v), 0.0)
     fb_h, fb_l = fb if isinstance(fb, tuple) else (np.asarray(fb, dtype=float), np.zeros(len(fb)))
     scalars = [pair(v) for v in (g, u0, ul)]
-    size = kernel.size(n1, nd, n2)
+    size = kernel.size(*sizes)
     out_h, out_l = np.zeros(size), np.zeros(size)
-    kernel.rhs(n1, nd, n2, fb_h, *(s[0] for s in scalars), out_h)
-    kernel.rhs(n1, nd, n2, fb_l, *(s[1] for s in scalars), out_l)
+    kernel.rhs(*sizes, fb_h, *(s[0] for s in scalars), out_h)
+    kernel.rhs(*sizes, fb_l, *(s[1] for s in scalars), out_l)
     return out_h, out_l

@@ -53,32 +53,34 @@ def private_cache_dir() -> Path:
     return _PRIVATE[0] / "generated"
 
 
-def _provision(directory: Path, inputs: tuple[str, str, int, str]) -> ModuleType:
+def _provision(directory: Path, inputs: tuple[str, str, int, str], patches: int = 1) -> ModuleType:
     """The verified module from ``directory``: the entry as found, else regenerated once."""
     from pdcouple.symbolic.codegen import ensure_cached
-    path = ensure_cached(*inputs, directory=directory)
+    path = ensure_cached(*inputs, directory=directory, patches=patches)
     try:
-        return load_verified(path, *inputs)
+        return load_verified(path, *inputs, patches=patches)
     except KernelMismatch:
-        return load_verified(ensure_cached(*inputs, directory=directory, force=True), *inputs)
+        return load_verified(ensure_cached(*inputs, directory=directory, force=True, patches=patches), *inputs,
+                             patches=patches)
 
 
-def kernel(method: str, bc: str, m: int, variant: str = "text") -> ModuleType:
-    """The verified generated module for these inputs (module docstring); one per process and inputs."""
+def kernel(method: str, bc: str, m: int, variant: str = "text", patches: int = 1) -> ModuleType:
+    """The verified generated module for these inputs (module docstring); one per process and inputs.
+    ``patches`` = P ≥ 2 (extensions §3): the kernel of P patches, always from the cache."""
     if isinstance(m, bool) or not isinstance(m, int) or m < 1:
         raise InputError("m", f"m = δ/h must be an integer ≥ 1, got {m!r}")
     method, bc, variant, m = canonical_inputs(method, bc, m, variant)
-    return _kernel(method, bc, m, variant)
+    return _kernel(method, bc, m, variant, patches)
 
 
 kernel.cache_clear = lambda: _kernel.cache_clear()
 
 
 @lru_cache(maxsize=256)
-def _kernel(method: str, bc: str, m: int, variant: str) -> ModuleType:
+def _kernel(method: str, bc: str, m: int, variant: str, patches: int = 1) -> ModuleType:
     inputs = (method, bc, m, variant)
-    shipped = SHIPPED_DIR / f"{kernel_name(method, bc, m, variant)}.py"
-    if shipped.is_file():
+    shipped = SHIPPED_DIR / f"{kernel_name(method, bc, m, variant, patches)}.py"
+    if patches == 1 and shipped.is_file():
         try:
             return load_verified(shipped, *inputs)
         except KernelMismatch:
@@ -86,14 +88,14 @@ def _kernel(method: str, bc: str, m: int, variant: str) -> ModuleType:
     from pdcouple.symbolic.codegen import cache_dir
     directory = cache_dir()
     try:
-        return _provision(directory, inputs)
+        return _provision(directory, inputs, patches)
     except (OSError, KernelMismatch) as exc:
         reason = f"{type(exc).__name__}: {exc}"
     fallback = private_cache_dir()
     warnings.warn(CacheWarning(f"kernel cache {directory} is unusable ({reason}); using {fallback} for this run"),
                   stacklevel=2)
     try:
-        return _provision(fallback, inputs)
+        return _provision(fallback, inputs, patches)
     except OSError as exc:
         raise InputError("PDCOUPLE_CACHE", f"no usable kernel cache: {directory} ({reason}), nor the private "
                                            f"{fallback} ({exc}); set PDCOUPLE_CACHE to a writable directory") from None

@@ -91,7 +91,8 @@ def _system(k, ctx, values):
     disc = s.discretization(k["method"], k["delta"], k["m"])
     geo = geometry(problem, disc)
     E, _ = nodal_modulus(problem, disc.h, geo.n, SolverOptions())
-    system = assemble(kernel(disc.method, problem.bc, disc.m, disc.kernel_variant), *geo.sizes, disc.h, E,
+    system = assemble(kernel(disc.method, problem.bc, disc.m, disc.kernel_variant, problem.patch_count(disc.method)),
+                      geo.sizes, disc.h, E,
                       np.zeros(geo.n + 1))
     return system.sparse()
 

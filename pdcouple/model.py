@@ -9,8 +9,8 @@ the Python API) from its own input and checked here, in one place each:
   traction g (mixed) and u(0) = 0, u(ℓ) = 0 (extensions §2; then no exact solution exists), the
   boundary conditions (``mixed``: u(0) given and the
   traction at ℓ; ``dirichlet``: u(0) and u(ℓ) given) and the nonlocal patches (a, b) where
-  peridynamics is wanted. The patches are a tuple so that several patches are data, not a new
-  code path; the coupled kernels of section 5 couple one patch.
+  peridynamics is wanted: one patch as in the paper, or several (extensions §3), each coupled as
+  the single patch, by the kernel of P patches (``symbolic.layouts``, sizes (n1, nd1, ng1, …, n2)).
 * :class:`Discretization` — the method (FDM, MDCM, MSCM, VHCM), the MSCM variant (None for the
   other methods), the horizon δ, m = δ/h and the κ scaling of section 6.3.
 * :class:`SolverOptions` — float64, exact or mpmath arithmetic, the Δ method in float64, and the
@@ -21,7 +21,8 @@ Every value inside is exact (``fractions.Fraction``). Errors are
 each front end words the field its own way (:mod:`pdcouple.vocabulary`).
 
 :func:`geometry` checks a (problem, discretization, options) triple against section 5.1 (grid,
-overlaps) and the size rules of the method's layout, and returns the sizes (n1, nd, n2) of eq. (30).
+overlaps, the gaps between patches) and the size rules of the method's layout, and returns the sizes
+(n1, nd, n2) of eq. (30), or (n1, nd1, ng1, nd2, …, n2) for several patches.
 """
 from __future__ import annotations
 
@@ -71,8 +72,12 @@ class Problem:
 
     @property
     def patch(self) -> Patch:
-        """The one patch of the coupled kernels (section 5)."""
+        """The first patch (the one patch of section 5)."""
         return self.patches[0]
+
+    def patch_count(self, method: str) -> int:
+        """Patches of the kernel of ``method``: none counted for FDM and PD (they cover the whole bar)."""
+        return 1 if method in words.WHOLE_BAR else len(self.patches)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -106,9 +111,10 @@ class SolverOptions:
 
 @dataclass(frozen=True)
 class Geometry:
-    """Sizes (n1, nd, n2) of eq. (30) in grid spacings and the unknown count of the method."""
+    """Sizes (n1, nd, n2) of eq. (30) in grid spacings ((n1, nd1, ng1, …, ndP, n2) for P patches) and
+    the unknown count of the method."""
 
-    sizes: tuple[int, int, int]
+    sizes: tuple[int, ...]
     unknowns: int = field(compare=False)
 
     @property
@@ -233,23 +239,50 @@ def modulus_in_float_range(E: str, length: Fraction) -> None:
     check_magnitude({"E": parse_expression(E, "E")}, length, "E")
 
 
-def _patch_rules(problem: Problem, disc: Discretization) -> Patch:
-    """The coupled kernels take one patch (a, b) with 0 < a < b < ℓ and both overlaps in the bar."""
-    if len(problem.patches) != 1:
-        raise InputError("patches", f"{disc.method} couples exactly one nonlocal patch (a, b), "
-                                    f"got {len(problem.patches)}")
-    p, length = problem.patch, problem.length
-    if not 0 < p.a < p.b < length:
-        raise InputError("a" if not 0 < p.a < length else "b",
-                         f"the interfaces must satisfy 0 < a < b < ℓ, got a = {fraction_str(p.a)}, "
-                         f"b = {fraction_str(p.b)}, ℓ = {fraction_str(length)}")
-    if p.a < disc.delta:
-        raise InputError("a", f"the overlap [a − δ, a] must lie in the bar: a = {fraction_str(p.a)} must be "
-                              f"≥ δ = {fraction_str(disc.delta)} for {disc.method}")
-    if p.b > length - disc.delta:
-        raise InputError("b", f"the overlap [b, b + δ] must lie in the bar: b = {fraction_str(p.b)} must be "
-                              f"≤ ℓ − δ = {fraction_str(length - disc.delta)} for {disc.method}")
-    return p
+def _named(p: Patch) -> str:
+    return f"[{fraction_str(p.a)}, {fraction_str(p.b)}]"
+
+
+def _patch_rules(problem: Problem, disc: Discretization) -> tuple[Patch, ...]:
+    """0 < a < b < ℓ and both overlaps in the bar (section 5.1); with several patches (extensions §3)
+    a_1 < b_1 < a_2 < … and between two patches a_{i+1} − b_i ≥ 2δ + h: the finite-difference region
+    holds both closed overlaps, disjoint, and finite-difference rows between them."""
+    if not problem.patches:
+        raise InputError("patches", f"{disc.method} couples nonlocal patches: give at least one (a, b)")
+    length, delta = problem.length, disc.delta
+    if len(problem.patches) == 1:
+        p = problem.patch
+        if not 0 < p.a < p.b < length:
+            raise InputError("a" if not 0 < p.a < length else "b",
+                             f"the interfaces must satisfy 0 < a < b < ℓ, got a = {fraction_str(p.a)}, "
+                             f"b = {fraction_str(p.b)}, ℓ = {fraction_str(length)}")
+    for p in problem.patches if len(problem.patches) > 1 else ():
+        if not 0 < p.a < p.b < length:
+            raise InputError("patches", f"patch {_named(p)}: the interfaces must satisfy 0 < a < b < ℓ = "
+                                        f"{fraction_str(length)}")
+    first, last = problem.patches[0], problem.patches[-1]
+    several = len(problem.patches) > 1
+    if first.a < delta:
+        raise InputError("patches" if several else "a",
+                         (f"patch {_named(first)}: " if several else "") +
+                         f"the overlap [a − δ, a] must lie in the bar: a = {fraction_str(first.a)} must be "
+                         f"≥ δ = {fraction_str(delta)} for {disc.method}")
+    if last.b > length - delta:
+        raise InputError("patches" if several else "b",
+                         (f"patch {_named(last)}: " if several else "") +
+                         f"the overlap [b, b + δ] must lie in the bar: b = {fraction_str(last.b)} must be "
+                         f"≤ ℓ − δ = {fraction_str(length - delta)} for {disc.method}")
+    for p, q in zip(problem.patches, problem.patches[1:]):
+        pair = f"patches {_named(p)} and {_named(q)}"
+        if q.a <= p.b:
+            raise InputError("patches", f"{pair}: must be ordered along the bar without touching, "
+                                        f"a_1 < b_1 < a_2 < …")
+        if q.a - p.b < 2 * delta + disc.h:
+            raise InputError("patches", f"{pair}: the finite-difference region between them must hold both "
+                                        f"overlaps and at least one finite-difference row: a − b = "
+                                        f"{fraction_str(q.a - p.b)} must be ≥ 2δ + h = "
+                                        f"{fraction_str(2 * delta + disc.h)} for {disc.method}")
+    return problem.patches
 
 
 def geometry(problem: Problem, disc: Discretization, options: SolverOptions = SolverOptions()) -> Geometry:
@@ -266,11 +299,17 @@ def geometry(problem: Problem, disc: Discretization, options: SolverOptions = So
     if disc.method in words.WHOLE_BAR:
         sizes = (n, 0, 0)
     else:
-        p = _patch_rules(problem, disc)
-        n1, nb = _on_grid(p.a, h, "a", "a"), _on_grid(p.b, h, "b", "b")
-        sizes = (n1, nb - n1, n - nb)
-    _resources(disc, options, n + 1 + (2 * disc.m + 3 if disc.method != "FDM" else 0), sizes[1])
-    unknowns = _size_rules(disc, problem.bc, sizes)
+        patches = _patch_rules(problem, disc)
+        one = len(patches) == 1
+        ends = [0]
+        for p in patches:
+            ends += [_on_grid(p.a, h, "a" if one else "patches", "a"), _on_grid(p.b, h, "b" if one else "patches", "b")]
+        ends.append(n)
+        sizes = tuple(hi - lo for lo, hi in zip(ends, ends[1:]))
+    count = problem.patch_count(disc.method)
+    pd_nodes = sum(sizes[1::2]) + count * (2 * disc.m + 1)
+    _resources(disc, options, n + 1 + (count * (2 * disc.m + 3) if disc.method != "FDM" else 0), pd_nodes)
+    unknowns = _size_rules(disc, problem.bc, sizes, count)
     check_unknowns(unknowns, options.arithmetic, argument="delta",
                    what=f"{disc.method} with h = {fraction_str(h)}:")
     return Geometry(sizes, unknowns)
@@ -285,29 +324,29 @@ def band_bound(method: str, m: int) -> int:
     return 3 if method == "FDM" else m + 4
 
 
-def _resources(disc: Discretization, options: SolverOptions, unknowns: int, nd: int) -> None:
+def _resources(disc: Discretization, options: SolverOptions, unknowns: int, pd_nodes: int) -> None:
     """Memory (band × unknowns) and, in exact or mpmath arithmetic, time: refused before anything is built."""
     from .limits import check_cost, check_memory
     band = band_bound(disc.method, disc.m)
     what = f"{disc.method} with δ = {fraction_str(disc.delta)}, m = {disc.m}:"
     check_memory(unknowns, band, band, options.arithmetic, options.delta_method, what=what)
     if options.arithmetic != "float64":
-        pd_nodes = {"FDM": 0, "PD": unknowns}.get(disc.method, nd + 2 * disc.m + 1)
+        pd_nodes = {"FDM": 0, "PD": unknowns}.get(disc.method, pd_nodes)
         check_cost(disc.method, unknowns, pd_nodes, disc.m, options.arithmetic, options.dps, what=what)
 
 
 @lru_cache(maxsize=512)
-def _layout(method: str, bc: str, m: int, variant: str):
+def _layout(method: str, bc: str, m: int, variant: str, patches: int = 1):
     from pdcouple.symbolic.layouts import build_layout
-    return build_layout(method, bc, m, variant)
+    return build_layout(method, bc, m, variant, patches)
 
 
-def _size_rules(disc: Discretization, bc: str, sizes: tuple[int, int, int]) -> int:
+def _size_rules(disc: Discretization, bc: str, sizes: tuple[int, ...], patches: int = 1) -> int:
     """The unknown count, after the size rules that the layout derives (symbolic.layouts.size_rules)."""
     from pdcouple.symbolic.codegen import check_generation
     from pdcouple.symbolic.layouts import check_sizes, dof_count
     check_generation(disc.method, disc.m, "m")
-    layout = _layout(disc.method, bc, disc.m, disc.kernel_variant)
+    layout = _layout(disc.method, bc, disc.m, disc.kernel_variant, patches)
     check_sizes(layout, *sizes)
     return dof_count(layout, *sizes)
 

@@ -39,8 +39,8 @@ from .model import Discretization, Geometry, Problem, SolverOptions, geometry
 
 
 def _assemble(problem: Problem, disc: Discretization, geo: Geometry, data: NodalData, options: SolverOptions):
-    mod = kernel(disc.method, problem.bc, disc.m, disc.kernel_variant)
-    return assemble(mod, *geo.sizes, disc.h, data.E, data.fb, data.g, data.u0, data.ul, options.arithmetic,
+    mod = kernel(disc.method, problem.bc, disc.m, disc.kernel_variant, problem.patch_count(disc.method))
+    return assemble(mod, geo.sizes, disc.h, data.E, data.fb, data.g, data.u0, data.ul, options.arithmetic,
                     disc.kappa_factor if disc.method != "FDM" else 1)
 
 
@@ -139,8 +139,8 @@ def solve_reference(problem: Problem, h: Fraction, options: SolverOptions, progr
         return Reference(geo, data, u, timings)
 
     def refine():
-        ref = refined_solve(system.kernel, *geo.sizes, h, _dd_modulus(data), 1, system.ab,
-                            dd_rhs(system.kernel, *geo.sizes, data.fb, data.g, data.u0, data.ul), lu=lu, x0=x0,
+        ref = refined_solve(system.kernel, geo.sizes, h, _dd_modulus(data), 1, system.ab,
+                            dd_rhs(system.kernel, geo.sizes, data.fb, data.g, data.u0, data.ul), lu=lu, x0=x0,
                             tol=REFERENCE_TOL, overwrite_ab=True, estimate_noise=True)
         hi, lo = two_sum(system.to_grid(ref.hi), system.to_grid(ref.lo))
         return hi, lo, ref.info()
@@ -194,7 +194,7 @@ def _stable(problem, disc, geo, system, reference: Reference, timings: dict, lu)
     """Δ by the correction D = U − P u_FDM (numeric.delta.stable_delta), and u_CM = u_FDM + Δ."""
     t0 = time.perf_counter()
     d, ref = stable_delta(system.kernel, geo.sizes, disc.h, _dd_modulus(reference.data), disc.kappa_factor, system.ab,
-                          dd_rhs(system.kernel, *geo.sizes, reference.data.fb, reference.data.g,
+                          dd_rhs(system.kernel, geo.sizes, reference.data.fb, reference.data.g,
                                  reference.data.u0, reference.data.ul),
                           reference.u_dd, lu=lu, overwrite_ab=True, reference_error=reference.refinement["error"])
     timings["refine"] = time.perf_counter() - t0

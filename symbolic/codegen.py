@@ -5,7 +5,8 @@ Stages, each with its input and output:
 1. derive      (method, bc, variant, m)      → :class:`~symbolic.layouts.Layout` (``build_layout``)
 2. describe    Layout                        → :class:`KernelSpec` (``kernel_spec``): exact coefficient table, the
                band widths, one diagonal slice per (row block, term, stencil offset) with all row/column
-               positions as linear forms in the sizes (n1, nd, n2), the copy map, the size rules, and the
+               positions as linear forms in the sizes (n1, nd, n2) (2P + 1 sizes for P ≥ 2 patches,
+               extensions §3: the module ``<key>_pP``, generated into the cache), the copy map, the size rules, and the
                signature (``symbolic.provenance``: generator sources, version, canonical inputs)
 3. render      KernelSpec                    → module source text, stamped with its content hash (``render``)
 4. write       text                          → ``numeric/_generated/<key>.py`` for shipped kernels
@@ -105,16 +106,18 @@ def check_generation(method: str, m: int, argument: str = "--m") -> None:
                                    f"{largest_m(method)}")
 
 
-def is_shipped(method: str, m: int) -> bool:
-    """Whether the kernel of (method, m) is committed under numeric/_generated."""
-    return method == "FDM" or m in SHIPPED_M
+def is_shipped(method: str, m: int, patches: int = 1) -> bool:
+    """Whether the kernel of (method, m) is committed under numeric/_generated (one patch only: the
+    kernels of several patches, extensions §3, are generated into the cache on demand)."""
+    return patches == 1 and (method == "FDM" or m in SHIPPED_M)
 
 
-def generate(method: str, bc: str, m: int, variant: str = "text", cached: bool | None = None) -> str:
+def generate(method: str, bc: str, m: int, variant: str = "text", cached: bool | None = None,
+             patches: int = 1) -> str:
     """The module text; ``cached`` (default: not shipped) words the header for the cache."""
     method, bc, variant, m = canonical_inputs(method, bc, m, variant)
-    cached = not is_shipped(method, m) if cached is None else cached
-    return render(describe(build_layout(method, bc, m, variant)), cached=cached)
+    cached = not is_shipped(method, m, patches) if cached is None else cached
+    return render(describe(build_layout(method, bc, m, variant, patches)), cached=cached)
 
 
 def shipped_layouts():
@@ -215,33 +218,35 @@ def cache_dir() -> Path:
     return Path(root) / "generated"
 
 
-def cache_path(method: str, bc: str, m: int, variant: str = "text", directory: Path | None = None) -> Path:
+def cache_path(method: str, bc: str, m: int, variant: str = "text", directory: Path | None = None,
+               patches: int = 1) -> Path:
     """Where the cache keeps the module for these inputs: named by the kernel and its signature."""
     method, bc, variant, m = canonical_inputs(method, bc, m, variant)
     return (cache_dir() if directory is None else Path(directory)) / cache_name(
-        method, bc, m, variant, expected_signature(method, bc, m, variant))
+        method, bc, m, variant, expected_signature(method, bc, m, variant, patches=patches), patches)
 
 
-def _verifies(path: Path, method: str, bc: str, m: int, variant: str) -> bool:
+def _verifies(path: Path, method: str, bc: str, m: int, variant: str, patches: int = 1) -> bool:
     try:
-        verify_source(path.read_bytes(), method, bc, m, variant)
+        verify_source(path.read_bytes(), method, bc, m, variant, patches=patches)
         return True
     except (OSError, KernelMismatch):
         return False
 
 
 def ensure_cached(method: str, bc: str, m: int, variant: str = "text", directory: Path | None = None,
-                  force: bool = False) -> Path:
+                  force: bool = False, patches: int = 1) -> Path:
     """Path of a module for these inputs that verifies: without ``directory``, the shipped one if it
     verifies; else the entry of the cache (``directory``, default :func:`cache_dir`), (re)generated
     atomically when it is missing, does not verify, or ``force``. OSError when the cache is unusable;
     InputError when generating would take too long (:func:`check_generation`)."""
     method, bc, variant, m = canonical_inputs(method, bc, m, variant)
-    shipped = SHIPPED_DIR / f"{kernel_name(method, bc, m, variant)}.py"
-    if directory is None and not force and shipped.is_file() and _verifies(shipped, method, bc, m, variant):
+    shipped = SHIPPED_DIR / f"{kernel_name(method, bc, m, variant, patches)}.py"
+    if (directory is None and not force and shipped.is_file()
+            and _verifies(shipped, method, bc, m, variant, patches)):
         return shipped
-    path = cache_path(method, bc, m, variant, directory)
-    if force or not _verifies(path, method, bc, m, variant):
+    path = cache_path(method, bc, m, variant, directory, patches)
+    if force or not _verifies(path, method, bc, m, variant, patches):
         check_generation(method, m, argument="m")
-        atomic_write(path, generate(method, bc, m, variant, cached=True))
+        atomic_write(path, generate(method, bc, m, variant, cached=True, patches=patches))
     return path

@@ -2,7 +2,7 @@
 
 Input: a :class:`~symbolic.layouts.Layout`. Output: the exact coefficient table, the band widths,
 and one diagonal slice per (row block, term, stencil offset), with every row and column position
-a linear form in the sizes (n1, nd, n2); a block whose diagonal offset is not constant is a bug
+a linear form in the sizes (n1, nd, n2) (2P + 1 sizes for P patches); a block whose diagonal offset is not constant is a bug
 of the layout and raises.
 
 The modulus E(x) enters through the nodal values E_k (extensions §1), never as a typed
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .layouts import ANCHOR_CODE, Layout, Term, size_rules
+from .layouts import Layout, Term, anchor_code, size_rules
 from .provenance import GENERATOR, VERSION, expected_signature, generator_digest
 
 __all__ = ["GENERATOR", "VERSION", "SCALE_NAMES", "Slice", "ClipOp", "FamilyOp", "RhsOp", "BlockSpec", "KernelSpec",
@@ -43,6 +43,11 @@ def _add(*forms):
 
 def _neg(form):
     return tuple(-c for c in form)
+
+
+def _const(value: int, like) -> tuple[int, ...]:
+    """The constant ``value`` as a linear form of the length of ``like``."""
+    return (0,) * (len(like) - 1) + (value,)
 
 
 def term_label(term: Term) -> str:
@@ -158,7 +163,7 @@ class KernelSpec:
 
 def signature(layout: Layout, digest: str | None = None) -> str:
     """The module's signature: generator sources, version and the canonical inputs of ``layout``."""
-    return expected_signature(layout.method, layout.bc, layout.m, layout.variant, digest)
+    return expected_signature(layout.method, layout.bc, layout.m, layout.variant, digest, layout.patches)
 
 
 def _size_rules(layout: Layout) -> tuple[tuple[tuple[int, int, int], int, str], ...]:
@@ -170,11 +175,13 @@ def _size_rules(layout: Layout) -> tuple[tuple[tuple[int, int, int], int, str], 
 def describe(layout: Layout) -> KernelSpec:
     """Stage 2: positions as linear forms; every diagonal offset must be a constant."""
     digest = generator_digest()
-    starts, dof = {}, (0, 0, 0, 0)
+    zero = (0,) * (layout.size_count + 1)
+    one = _const(1, zero)
+    starts, dof = {}, zero
     copy_rows = []
     for c in layout.copies:
         first, last = c.first.vector(), c.last.vector()
-        size = _add(last, _neg(first), (0, 0, 0, 1))
+        size = _add(last, _neg(first), one)
         starts[c.name] = (dof, first)
         copy_rows.append((c.name, dof, first, size))
         dof = _add(dof, size)
@@ -183,18 +190,18 @@ def describe(layout: Layout) -> KernelSpec:
     def coef_id(value, scale):
         return table.setdefault((sp.Rational(value), scale), len(table))
 
-    diags, blocks, rhs, row, nclip = [], [], [], (0, 0, 0, 0), 0
+    diags, blocks, rhs, row, nclip = [], [], [], zero, 0
     copies = {c.name: c for c in layout.copies}
     for block in layout.rows:
         first, last = block.first.vector(), block.last.vector()
-        count = _add(last, _neg(first), (0, 0, 0, 1))
+        count = _add(last, _neg(first), one)
         slices, family, clips = [], None, []
         for term in block.terms:
             cstart, cfirst = starts[term.copy]
             col0 = _add(cstart, first, _neg(cfirst))
             scale = _scale_id(term.coefficient, term.derivative)
             diag_base = _add(row, _neg(col0))
-            if any(diag_base[:3]):
+            if any(diag_base[:-1]):
                 raise AssertionError(f"{layout.key}: block {block.title} is not on fixed diagonals")
             if term.family:
                 m = len(term.family)
@@ -202,8 +209,8 @@ def describe(layout: Layout) -> KernelSpec:
                 ids = tuple(tuple(coef_id(term.factor * w[o] * (1 if o == 0 else HALF), scale) if o in w else -1
                                   for o in range(-m, m + 1)) for w in weights)
                 family = FamilyOp(row, first, count, col0, ((-1,) * (2 * m + 1),) + ids, term_label(term),
-                                  tuple(ANCHOR_CODE[e] for e in term.ends))
-                diags.extend(diag_base[3] - o for o in range(-m, m + 1))
+                                  tuple(anchor_code(e, layout.patches) for e in term.ends))
+                diags.extend(diag_base[-1] - o for o in range(-m, m + 1))
                 continue
             clip = None
             if term.clip:
@@ -216,11 +223,11 @@ def describe(layout: Layout) -> KernelSpec:
                     st = term.shifted(shift)
                     shifts.append((shift, tuple((o, coef_id(term.factor * w, scale))
                                                 for o, w in zip(st.offsets, st.weights))))
-                    diags.extend(diag_base[3] - o for o in st.offsets)
+                    diags.extend(diag_base[-1] - o for o in st.offsets)
                 clip = nclip
-                reach = (_add(copies[term.copy].first.vector(), (0, 0, 0, -lo), _neg(first)) if side == "first"
-                         else _add(last, (0, 0, 0, hi), _neg(copies[term.copy].last.vector())))
-                clips.append(ClipOp(nclip, side, diag_base[3], col0, count, reach, tuple(shifts), term_label(term),
+                reach = (_add(copies[term.copy].first.vector(), _const(-lo, first), _neg(first)) if side == "first"
+                         else _add(last, _const(hi, last), _neg(copies[term.copy].last.vector())))
+                clips.append(ClipOp(nclip, side, diag_base[-1], col0, count, reach, tuple(shifts), term_label(term),
                                     first))
                 nclip += 1
             if term.coefficient == "1":
@@ -235,14 +242,14 @@ def describe(layout: Layout) -> KernelSpec:
             if modulus == "bond":
                 pairs.sort(key=lambda p: p[0] != 0)   # the centre first: the bonds' differences add to it
             for o, w in pairs:
-                d = diag_base[3] - o
+                d = diag_base[-1] - o
                 kind = "k" if modulus == "bond" and o == 0 else modulus
                 value = term.factor * w * (HALF if kind == "bond" else 1)
-                slices.append(Slice(d, _add(col0, (0, 0, 0, o)), count, coef_id(value, scale), clip,
+                slices.append(Slice(d, _add(col0, _const(o, col0)), count, coef_id(value, scale), clip,
                                     _note(term, o, w), kind, first, o))
                 diags.append(d)
             if modulus == "bond":
-                d0 = diag_base[3]
+                d0 = diag_base[-1]
                 for o, w in pairs:
                     if o:
                         slices.append(Slice(d0, col0, count, coef_id(term.factor * w * HALF, scale), clip,

@@ -3,7 +3,10 @@
 A :class:`Layout` lists the copies of the displacement (blocks of unknowns on node ranges) and the
 row blocks of the linear system in the order the paper writes them (sections 5.2–5.4), so that the
 matrix is banded with a bandwidth of O(m). Nodes are written relative to four anchors: the ends
-0 and ℓ and the interfaces a and b (grid indices 0, n1, n1 + nd and n). Everything else is derived
+0 and ℓ and the interfaces a and b (grid indices 0, n1, n1 + nd and n). Several patches
+(extensions §3) have the anchors 0, a1, b1, …, aP, bP, ℓ and 2P + 1 sizes (n1, nd1, ng1, …, ndP, n2):
+each patch is coupled exactly as the single one, to the finite-difference copy on its left (L, or
+the copy F_{i−1} between patches i − 1 and i) and on its right (F_i, or R). Everything else is derived
 from this data: the generated assembly code (``codegen``), the size rules that reject a bar too
 short for a method (:func:`check_sizes`), and the load vector structure.
 
@@ -20,6 +23,7 @@ from functools import lru_cache
 
 from .errors import InputError
 from .names import kernel_name
+from .printing import linear_code
 from .vocabulary import BCS, METHODS, VARIANTS, WHOLE_BAR
 from .stencils import Stencil, central_second, finite_difference, one_sided_first, pd_trapezoid
 
@@ -27,6 +31,32 @@ from .stencils import Stencil, central_second, finite_difference, one_sided_firs
 ANCHORS = {"0": (0, 0, 0), "a": (1, 0, 0), "b": (1, 1, 0), "l": (1, 1, 1)}
 ANCHOR_CODE = {"0": "0", "a": "n1", "b": "n1 + nd", "l": "n"}
 SIZE_NAMES = ("a", "b − a", "ℓ − b")
+
+
+def anchor_vector(anchor: str, patches: int = 1) -> tuple[int, ...]:
+    """Coefficients of the sizes in the grid index of ``anchor``: one patch "0", "a", "b", "l"
+    (:data:`ANCHORS`); P patches "0", "a1", "b1", …, "aP", "bP", "l" (the first j of 2P + 1 sizes)."""
+    if patches == 1:
+        return ANCHORS[anchor]
+    j = {"0": 0, "l": 2 * patches + 1}.get(anchor)
+    if j is None:
+        j = 2 * int(anchor[1:]) - (1 if anchor[0] == "a" else 0)
+    return tuple(1 if i < j else 0 for i in range(2 * patches + 1))
+
+
+def anchor_code(anchor: str, patches: int = 1) -> str:
+    """The grid index of ``anchor`` as code in the size names (``n1 + nd``, ``n1 + nd1 + ng1``)."""
+    if patches == 1:
+        return ANCHOR_CODE[anchor]
+    return linear_code((*anchor_vector(anchor, patches), 0))
+
+
+def size_names(patches: int = 1) -> tuple[str, ...]:
+    """The sizes as lengths: a, b − a, ℓ − b; for P patches a1, b1 − a1, a2 − b1, …, ℓ − bP."""
+    if patches == 1:
+        return SIZE_NAMES
+    ends = ["0"] + [f"{e}{i}" for i in range(1, patches + 1) for e in "ab"] + ["ℓ"]
+    return tuple(hi if lo == "0" else f"{hi} − {lo}" for lo, hi in zip(ends, ends[1:]))
 
 # Physical coefficient of a term: 1, E, or K = κδ²/2 (= E for the nominal κ = 2E/δ², eq. 9).
 COEFFICIENTS = ("1", "E", "K")
@@ -38,9 +68,10 @@ class Node:
 
     anchor: str
     offset: int = 0
+    patches: int = 1
 
     def code(self) -> str:
-        base = ANCHOR_CODE[self.anchor]
+        base = anchor_code(self.anchor, self.patches)
         if self.offset == 0:
             return base
         if base == "0":
@@ -48,11 +79,12 @@ class Node:
         return f"{base} {'+' if self.offset > 0 else '-'} {abs(self.offset)}"
 
     def vector(self) -> tuple[int, int, int, int]:
-        """(c_n1, c_nd, c_n2, constant) with node index = c · (n1, nd, n2) + constant."""
-        return (*ANCHORS[self.anchor], self.offset)
+        """(c_n1, c_nd, c_n2, constant) with node index = c · (n1, nd, n2) + constant (2P + 1
+        coefficients for P patches)."""
+        return (*anchor_vector(self.anchor, self.patches), self.offset)
 
     def __str__(self) -> str:
-        name = {"0": "0", "a": "a", "b": "b", "l": "ℓ"}[self.anchor]
+        name = {"0": "0", "l": "ℓ"}.get(self.anchor, self.anchor)
         return name if not self.offset else f"{name}{self.offset:+d}h"
 
 
@@ -146,14 +178,21 @@ class Layout:
     m: int
     copies: tuple[Copy, ...]
     rows: tuple[RowBlock, ...]
+    patches: int = 1
 
     @property
     def key(self) -> str:
-        return kernel_name(self.method, self.bc, self.m, self.variant)
+        return kernel_name(self.method, self.bc, self.m, self.variant, self.patches)
+
+    @property
+    def size_count(self) -> int:
+        """Number of sizes: 2P + 1 (3 for one patch and for the whole-bar methods)."""
+        return 2 * self.patches + 1
 
     def canonical(self) -> str:
         """A canonical text of everything that determines the generated code."""
-        lines = [f"method={self.method} bc={self.bc} variant={self.variant} m={self.m}"]
+        lines = [f"method={self.method} bc={self.bc} variant={self.variant} m={self.m}"
+                 + (f" patches={self.patches}" if self.patches != 1 else "")]
         for c in self.copies:
             lines.append(f"copy {c.name} {c.first.vector()} {c.last.vector()}")
         for r in self.rows:
@@ -178,40 +217,67 @@ def _laplacian(copy: str, first: Node, last: Node, equation: str, where: str) ->
                     (Term(copy, -1, "E", central_second()),), "fb")
 
 
-def _boundary_rows(bc: str, left_copy: str, copy: str, first_interior: Node) -> tuple[tuple[RowBlock, ...], tuple[RowBlock, ...]]:
+def _boundary_rows(bc: str, left_copy: str, copy: str, first_interior: Node,
+                   patches: int = 1) -> tuple[tuple[RowBlock, ...], tuple[RowBlock, ...]]:
     """The Dirichlet row at 0, and the right part: finite differences up to ℓ − h and the BC row at ℓ."""
-    left = (RowBlock("Dirichlet condition at x = 0", "33", Node("0"), Node("0"), (_value(left_copy),), "u0"),)
-    right = (_laplacian(copy, first_interior, Node("l", -1), "34, 38", "Ω₂" if copy == "R" else "Ω"),)
+    zero, end = Node("0", 0, patches), Node("l", 0, patches)
+    left = (RowBlock("Dirichlet condition at x = 0", "33", zero, zero, (_value(left_copy),), "u0"),)
+    right = (_laplacian(copy, first_interior, Node("l", -1, patches), "34, 38", "Ω₂" if copy == "R" else "Ω"),)
     if bc == "mixed":
-        right += (RowBlock("Neumann condition at x = ℓ", "39", Node("l"), Node("l"),
+        right += (RowBlock("Neumann condition at x = ℓ", "39", end, end,
                            (Term(copy, 1, "E", one_sided_first("backward")),), "g"),)
     else:
-        right += (RowBlock("Dirichlet condition at x = ℓ", "2", Node("l"), Node("l"), (_value(copy),), "ul"),)
+        right += (RowBlock("Dirichlet condition at x = ℓ", "2", end, end, (_value(copy),), "ul"),)
     return left, right
 
 
-def _stress(node_first: Node, node_last: Node, side: str, pd_coefficient: str, equation: str, where: str) -> RowBlock:
+@dataclass(frozen=True)
+class _Patch:
+    """Names of one patch in a layout: its anchors, its PD copy and the FD copies on either side."""
+
+    a: str = "a"
+    b: str = "b"
+    left: str = "L"
+    pd: str = "P"
+    right: str = "R"
+    patches: int = 1
+
+    def node(self, anchor: str, offset: int = 0) -> Node:
+        return Node({"a": self.a, "b": self.b}.get(anchor, anchor), offset, self.patches)
+
+    def where(self, text: str) -> str:
+        """Row titles name the patch's interfaces (a → a2) when there are several."""
+        if self.patches == 1:
+            return text
+        return "".join({"a": self.a, "b": self.b}.get(c, c) if not (i and text[i - 1].isalpha()) and
+                       not (i + 1 < len(text) and text[i + 1].isalpha()) else c for i, c in enumerate(text))
+
+
+def _stress(p: _Patch, node_first: Node, node_last: Node, side: str, pd_coefficient: str, equation: str,
+            where: str) -> RowBlock:
     """σ_h^± of the PD copy matched with E u' of the FD copy taken into Ω_e (eqs. 43, 45, 53, 57)."""
-    pd_dir, fd_dir, fd_copy = ("forward", "backward", "L") if side == "a" else ("backward", "forward", "R")
-    return RowBlock(f"stress matching {where}", equation, node_first, node_last,
-                    (Term("P", 1, pd_coefficient, one_sided_first(pd_dir)),
+    pd_dir, fd_dir, fd_copy = ("forward", "backward", p.left) if side == "a" else ("backward", "forward", p.right)
+    return RowBlock(f"stress matching {p.where(where)}", equation, node_first, node_last,
+                    (Term(p.pd, 1, pd_coefficient, one_sided_first(pd_dir)),
                      Term(fd_copy, -1, "E", one_sided_first(fd_dir), clip=True)), "0")
 
 
-def _table3_right(m: int) -> tuple[RowBlock, ...]:
+def _table3_right(p: _Patch, m: int) -> tuple[RowBlock, ...]:
     """The right side of the ``table3`` MSCM variant: the stress is matched at b and at b + 2h … b + δ,
     the displacement at b + h (not at b: the field at b is the PD copy's)."""
-    rows = (_stress(Node("b"), Node("b"), "b", "K", "45", "at x = b"),
-            RowBlock("displacement matching at x = b + h", "46", Node("b", 1), Node("b", 1),
-                     (_value("P"), _value("R", -1)), "0"))
+    rows = (_stress(p, p.node("b"), p.node("b"), "b", "K", "45", "at x = b"),
+            RowBlock(p.where("displacement matching at x = b + h"), "46", p.node("b", 1), p.node("b", 1),
+                     (_value(p.pd), _value(p.right, -1)), "0"))
     if m >= 2:
-        rows += (_stress(Node("b", 2), Node("b", m), "b", "K", "45", "on b + 2h .. b + δ"),)
+        rows += (_stress(p, p.node("b", 2), p.node("b", m), "b", "K", "45", "on b + 2h .. b + δ"),)
     return rows
 
 
 @lru_cache(maxsize=1024)
-def build_layout(method: str, bc: str, m: int, variant: str = "text") -> Layout:
-    """The layout and row blocks of ``method`` with m = δ/h, in the paper's row order."""
+def build_layout(method: str, bc: str, m: int, variant: str = "text", patches: int = 1) -> Layout:
+    """The layout and row blocks of ``method`` with m = δ/h, in the paper's row order; with
+    ``patches`` = P ≥ 2 (extensions §3), the rows of every patch in turn, each coupled as the single
+    patch to the finite-difference copies on its two sides."""
     if method not in METHODS:
         raise InputError("method", f"unknown method {method!r}; choose from {', '.join(METHODS)}")
     if bc not in BCS:
@@ -222,6 +288,10 @@ def build_layout(method: str, bc: str, m: int, variant: str = "text") -> Layout:
     if not isinstance(m, int) or isinstance(m, bool) or m < 1:
         raise InputError("m", f"m = δ/h must be an integer ≥ 1, got {m!r}")
     variant = variant if method == "MSCM" else "text"
+    if not isinstance(patches, int) or isinstance(patches, bool) or patches < 1:
+        raise InputError("patches", f"the number of patches must be an integer ≥ 1, got {patches!r}")
+    if patches != 1 and method in WHOLE_BAR:
+        raise InputError("patches", f"{method} covers the whole bar: it takes no patches")
     if method == "FDM":
         left, right = _boundary_rows(bc, "G", "G", Node("0", 1))
         copies = (Copy("G", Node("0"), Node("l"), "finite-difference displacement on [0, ℓ]"),)
@@ -229,46 +299,85 @@ def build_layout(method: str, bc: str, m: int, variant: str = "text") -> Layout:
     if method == "PD":
         return _pd_layout(bc, m)
 
+    if patches != 1:
+        return _several(method, bc, m, variant, patches)
+    p = _Patch()
     overlap = 0 if method == "VHCM" else m
     copies = (Copy("L", Node("0"), Node("a"), "finite-difference displacement on [0, a]"),
-              Copy("P", Node("a", -overlap), Node("b", overlap),
-                   "peridynamic displacement on [a − δ, b + δ]" if overlap else "peridynamic displacement on [a, b]"),
+              _pd_copy(p, overlap),
               Copy("R", Node("b"), Node("l"), "finite-difference displacement on [b, ℓ]"))
     left, right = _boundary_rows(bc, "L", "R", Node("b", 1))
     left += (_laplacian("L", Node("0", 1), Node("a", -1), "34", "Ω₁"),)
-    pd = Term("P", -1, "K", pd_trapezoid(m))
+    return Layout(method, bc, variant, m, copies, left + _middle(p, method, variant, m) + right)
+
+
+def _pd_copy(p: _Patch, overlap: int) -> Copy:
+    text = "[a − δ, b + δ]" if overlap else "[a, b]"
+    return Copy(p.pd, p.node("a", -overlap), p.node("b", overlap), f"peridynamic displacement on {p.where(text)}")
+
+
+def _several(method: str, bc: str, m: int, variant: str, patches: int) -> Layout:
+    """P ≥ 2 patches (extensions §3): copies L, P1, F1, P2, …, PP, R in the order of the bar; rows:
+    the Dirichlet row at 0, finite differences in L, then for every patch its coupling rows followed
+    by the finite differences of the copy on its right, and the boundary row at ℓ."""
+    overlap = 0 if method == "VHCM" else m
+    fd = ["L"] + [f"F{i}" for i in range(1, patches)] + ["R"]
+    names = [_Patch(f"a{i}", f"b{i}", fd[i - 1], f"P{i}", fd[i], patches) for i in range(1, patches + 1)]
+    copies = [Copy("L", Node("0", 0, patches), names[0].node("a"), "finite-difference displacement on [0, a1]")]
+    for i, p in enumerate(names, start=1):
+        copies.append(_pd_copy(p, overlap))
+        if i < patches:
+            copies.append(Copy(p.right, p.node("b"), names[i].node("a"),
+                               f"finite-difference displacement on [b{i}, a{i + 1}]"))
+    copies.append(Copy("R", names[-1].node("b"), Node("l", 0, patches), f"finite-difference displacement on [b{patches}, ℓ]"))
+    left, right = _boundary_rows(bc, "L", "R", names[-1].node("b", 1), patches)
+    rows = left + (_laplacian("L", Node("0", 1, patches), names[0].node("a", -1), "34", "Ω₁"),)
+    for i, p in enumerate(names, start=1):
+        rows += _middle(p, method, variant, m)
+        if i < patches:
+            rows += (_laplacian(p.right, p.node("b", 1), names[i].node("a", -1), "34",
+                                f"the gap (b{i}, a{i + 1})"),)
+    return Layout(method, bc, variant, m, tuple(copies), rows + right, patches)
+
+
+def _middle(p: _Patch, method: str, variant: str, m: int) -> tuple[RowBlock, ...]:
+    """The coupling rows of one patch (sections 5.2–5.4), between the FD copies p.left and p.right."""
+    node, L, P, R = p.node, p.left, p.pd, p.right
+    pd = Term(P, -1, "K", pd_trapezoid(m))
     if method == "MDCM":
-        middle = (
-            RowBlock("displacement matching on the closed overlap Γ_a", "35", Node("a", -m), Node("a"),
-                     (_value("L"), _value("P", -1)), "0"),
-            RowBlock("peridynamics on the closed [a, b]", "36", Node("a"), Node("b"), (pd,), "fb"),
-            RowBlock("displacement matching on the closed overlap Γ_b", "37", Node("b"), Node("b", m),
-                     (_value("P"), _value("R", -1)), "0"),
+        return (
+            RowBlock(p.where("displacement matching on the closed overlap Γ_a"), "35", node("a", -m), node("a"),
+                     (_value(L), _value(P, -1)), "0"),
+            RowBlock(p.where("peridynamics on the closed [a, b]"), "36", node("a"), node("b"), (pd,), "fb"),
+            RowBlock(p.where("displacement matching on the closed overlap Γ_b"), "37", node("b"), node("b", m),
+                     (_value(P), _value(R, -1)), "0"),
         )
-    elif method == "MSCM":
+    if method == "MSCM":
         text = variant == "text"
-        middle = (
-            RowBlock("displacement matching at x = a", "42", Node("a"), Node("a"), (_value("L"), _value("P", -1)), "0"),
-            _stress(Node("a", -m), Node("a", 0 if text else -1), "a", "K", "43",
+        return (
+            RowBlock(p.where("displacement matching at x = a"), "42", node("a"), node("a"),
+                     (_value(L), _value(P, -1)), "0"),
+            _stress(p, node("a", -m), node("a", 0 if text else -1), "a", "K", "43",
                     "on Γ̄_a" if text else "on a − δ .. a − h"),
-            RowBlock("peridynamics on " + ("the open (a, b)" if text else "the closed [a, b]"), "44",
-                     Node("a", 1 if text else 0), Node("b", -1 if text else 0), (pd,), "fb"),
-        ) + (_table3_right(m) if variant == "table3" else (
-            _stress(Node("b", 0 if text else 1), Node("b", m), "b", "K", "45",
+            RowBlock(p.where("peridynamics on " + ("the open (a, b)" if text else "the closed [a, b]")), "44",
+                     node("a", 1 if text else 0), node("b", -1 if text else 0), (pd,), "fb"),
+        ) + (_table3_right(p, m) if variant == "table3" else (
+            _stress(p, node("b", 0 if text else 1), node("b", m), "b", "K", "45",
                     "on Γ̄_b" if text else "on b + h .. b + δ"),
-            RowBlock("displacement matching at x = b", "46", Node("b"), Node("b"), (_value("P"), _value("R", -1)), "0"),
+            RowBlock(p.where("displacement matching at x = b"), "46", node("b"), node("b"),
+                     (_value(P), _value(R, -1)), "0"),
         ))
-    else:
-        family = tuple(pd_trapezoid(q) for q in range(1, m + 1))
-        middle = (
-            RowBlock("displacement matching at x = a", "52", Node("a"), Node("a"), (_value("L"), _value("P", -1)), "0"),
-            _stress(Node("a"), Node("a"), "a", "E", "53, 61", "at x = a"),
-            RowBlock("peridynamics with variable horizon min(k, m) h on the open (a, b)", "54–56",
-                     Node("a", 1), Node("b", -1), (Term("P", -1, "K", family=family),), "fb"),
-            _stress(Node("b"), Node("b"), "b", "E", "57, 62", "at x = b"),
-            RowBlock("displacement matching at x = b", "58", Node("b"), Node("b"), (_value("P"), _value("R", -1)), "0"),
-        )
-    return Layout(method, bc, variant, m, copies, left + middle + right)
+    family = tuple(pd_trapezoid(q) for q in range(1, m + 1))
+    return (
+        RowBlock(p.where("displacement matching at x = a"), "52", node("a"), node("a"),
+                 (_value(L), _value(P, -1)), "0"),
+        _stress(p, node("a"), node("a"), "a", "E", "53, 61", "at x = a"),
+        RowBlock(p.where("peridynamics with variable horizon min(k, m) h on the open (a, b)"), "54–56",
+                 node("a", 1), node("b", -1), (Term(P, -1, "K", family=family, ends=(p.a, p.b)),), "fb"),
+        _stress(p, node("b"), node("b"), "b", "E", "57, 62", "at x = b"),
+        RowBlock(p.where("displacement matching at x = b"), "58", node("b"), node("b"),
+                 (_value(P), _value(R, -1)), "0"),
+    )
 
 
 def _pd_layout(bc: str, m: int) -> Layout:
@@ -286,29 +395,33 @@ def _pd_layout(bc: str, m: int) -> Layout:
 class SizeRule:
     """c · (n1, nd, n2) ≥ bound, with the human reason."""
 
-    coeffs: tuple[int, int, int]
+    coeffs: tuple[int, ...]
     bound: int
     reason: str
 
-    def holds(self, sizes: tuple[int, int, int]) -> bool:
+    def holds(self, sizes: tuple[int, ...]) -> bool:
         return sum(c * s for c, s in zip(self.coeffs, sizes)) >= self.bound
 
     @property
     def argument(self) -> str:
-        """The problem field the rule concerns: the whole bar is a matter of the spacing h = δ/m."""
-        if self.coeffs == (1, 1, 1):
+        """The problem field the rule concerns: the whole bar is a matter of the spacing h = δ/m; with
+        several patches, the patches."""
+        if all(c == 1 for c in self.coeffs):
             return "delta"
+        if len(self.coeffs) != 3:
+            return "patches"
         return {0: "a", 1: "b", 2: "b"}[next(i for i, c in enumerate(self.coeffs) if c)]
 
     def describe(self, m: int) -> str:
-        if self.coeffs == (1, 1, 1):
+        names = size_names((len(self.coeffs) - 1) // 2)
+        if all(c == 1 for c in self.coeffs):
             return f"ℓ ≥ {_in_delta(self.bound, m)}"
         if sum(1 for c in self.coeffs if c) == 1:
             i = next(i for i, c in enumerate(self.coeffs) if c)
-            lhs = SIZE_NAMES[i]
+            lhs = names[i]
             rhs = _in_delta(self.bound // self.coeffs[i] if self.bound % self.coeffs[i] == 0 else self.bound, m)
             return f"{lhs} ≥ {rhs}"
-        return " + ".join(f"{c}·{n}" for c, n in zip(self.coeffs, SIZE_NAMES) if c) + f" ≥ {self.bound}h"
+        return " + ".join(f"{c}·{n}" for c, n in zip(self.coeffs, names) if c) + f" ≥ {self.bound}h"
 
 
 def _in_delta(k: int, m: int) -> str:
@@ -321,27 +434,41 @@ def _in_delta(k: int, m: int) -> str:
 
 
 def size_rules(layout: Layout) -> tuple[SizeRule, ...]:
-    """Every term of every non-empty row block must stay inside its copy, and b − a ≥ h."""
+    """Every term of every non-empty row block must stay inside its copy, and b − a ≥ h; with P ≥ 2
+    patches (extensions §3), also a_{i+1} − b_i ≥ 2δ + h: the finite-difference copy between two
+    patches holds both closed overlaps [b_i, b_i + δ] and [a_{i+1} − δ, a_{i+1}], disjoint, and
+    finite-difference rows between them."""
     copies = {c.name: c for c in layout.copies}
     rules = {}
-    if layout.method not in WHOLE_BAR:
+    count, P = layout.size_count, layout.patches
+    unit = [tuple(1 if j == i else 0 for j in range(count)) for i in range(count)]
+    if layout.method not in WHOLE_BAR and P == 1:
         rules[((0, 1, 0), 1)] = "the interfaces must satisfy a < b"
         rules[((1, 0, 0), 1)] = "the interface a must lie inside the bar"
         rules[((0, 0, 1), 1)] = "the interface b must lie inside the bar"
+    elif layout.method not in WHOLE_BAR:
+        rules[(unit[0], 1)] = "the interface a1 must lie inside the bar"
+        for i in range(1, P + 1):
+            rules[(unit[2 * i - 1], 1)] = f"the interfaces must satisfy a{i} < b{i}"
+            if i < P:
+                rules[(unit[2 * i], 2 * layout.m + 1)] = (
+                    f"the finite-difference region between patches {i} and {i + 1} must hold both overlaps "
+                    "and at least one finite-difference row")
+        rules[(unit[-1], 1)] = f"the interface b{P} must lie inside the bar"
     for block in layout.rows:
         for term in block.terms:
             lo, hi = term.offset_range
             copy = copies[term.copy]
             if term.clip:
                 span = hi - lo
-                cv = tuple(copy.last.vector()[i] - copy.first.vector()[i] for i in range(4))
-                rules.setdefault((cv[:3], span - cv[3]), f"{block.title} (eq. {block.equation}) needs {span + 1} "
+                cv = tuple(copy.last.vector()[i] - copy.first.vector()[i] for i in range(count + 1))
+                rules.setdefault((cv[:-1], span - cv[-1]), f"{block.title} (eq. {block.equation}) needs {span + 1} "
                                                           f"nodes in the copy {copy.name}: {copy.description}")
                 lo = hi = 0
             for node, off, edge, sign in ((block.first, lo, copy.first, 1), (block.last, hi, copy.last, -1)):
                 nv, ev = node.vector(), edge.vector()
-                coeffs = tuple(sign * (nv[i] - ev[i]) for i in range(3))
-                bound = -sign * (nv[3] + off - ev[3])
+                coeffs = tuple(sign * (nv[i] - ev[i]) for i in range(count))
+                bound = -sign * (nv[-1] + off - ev[-1])
                 if all(c >= 0 for c in coeffs) and bound <= 0:
                     continue
                 if any(coeffs):
@@ -352,24 +479,24 @@ def size_rules(layout: Layout) -> tuple[SizeRule, ...]:
     return tuple(SizeRule(c, b, why) for (c, b), why in rules.items())
 
 
-def check_sizes(layout: Layout, n1: int, nd: int, n2: int) -> None:
-    """Raise InputError naming the first size rule that (n1, nd, n2) breaks."""
-    sizes = (n1, nd, n2)
+def check_sizes(layout: Layout, *sizes: int) -> None:
+    """Raise InputError naming the first size rule that the sizes (n1, nd, n2) (2P + 1 of them for
+    P patches) break."""
     for rule in size_rules(layout):
         if not rule.holds(sizes):
             raise InputError(rule.argument, f"{layout.method} with m = {layout.m} needs {rule.describe(layout.m)} "
                                        f"({rule.reason})")
 
 
-def row_count(layout: Layout, n1: int, nd: int, n2: int) -> int:
-    sizes = (n1, nd, n2, 1)
+def row_count(layout: Layout, *sizes: int) -> int:
+    sizes = (*sizes, 1)
     def idx(node):
         return sum(c * s for c, s in zip(node.vector(), sizes))
     return sum(max(0, idx(r.last) - idx(r.first) + 1) for r in layout.rows)
 
 
-def dof_count(layout: Layout, n1: int, nd: int, n2: int) -> int:
-    sizes = (n1, nd, n2, 1)
+def dof_count(layout: Layout, *sizes: int) -> int:
+    sizes = (*sizes, 1)
     def idx(node):
         return sum(c * s for c, s in zip(node.vector(), sizes))
     return sum(idx(c.last) - idx(c.first) + 1 for c in layout.copies)

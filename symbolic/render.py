@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .kernel_spec import GENERATOR, SCALE_NAMES, VERSION, KernelSpec, _add, _neg
-from .printing import exact_pair, float_literal, linear_code
+from .kernel_spec import GENERATOR, SCALE_NAMES, VERSION, KernelSpec, _add, _const, _neg
+from .printing import exact_pair, float_literal, linear_code, size_args
 from .provenance import CONTENT_PREFIX, canonical_inputs, inputs_line, stamp
 
 PRETTY_SCALES = {"1": "", "E/h": "E/h", "E/h**2": "E/h²", "K/h": "K/h", "K/h**2": "K/h²"}
@@ -31,6 +31,15 @@ def value_text(spec: KernelSpec, index: int) -> str:
     return f"{value} · {unit}" if unit else str(value)
 
 
+def _args(spec: KernelSpec) -> str:
+    """The size parameters of the module's functions: ``n1, nd, n2`` (2P + 1 names for P patches)."""
+    return ", ".join(size_args(spec.layout.size_count))
+
+
+def _n(spec: KernelSpec) -> str:
+    return "    n = " + " + ".join(size_args(spec.layout.size_count))
+
+
 def _node(offset: int) -> str:
     return f"k{offset:+d}" if offset else "k"
 
@@ -38,6 +47,7 @@ def _node(offset: int) -> str:
 def _header(spec: KernelSpec, cached: bool) -> str:
     lay = spec.layout
     variant = f", {lay.variant} variant" if lay.method == "MSCM" else ""
+    variant += f", {lay.patches} nonlocal patches" if lay.patches != 1 else ""
     m_text = f", m = δ/h = {lay.m}" if lay.method != "FDM" else ""
     where = ("Cached module: it is checked before every import and regenerated automatically when it does not match."
              if cached else
@@ -52,16 +62,21 @@ def _header(spec: KernelSpec, cached: bool) -> str:
         "numeric.kernels.load_verified checks, before executing it, the content hash of line 2 (sha256 of",
         "this text with that hash blanked) and the signature (sha256 of the generator sources, its version",
         "and the inputs).",
-        f"Inputs: {inputs_line(lay.method, lay.bc, lay.m, lay.variant)}",
+        f"Inputs: {inputs_line(lay.method, lay.bc, lay.m, lay.variant, lay.patches)}",
         f"Generator sources: sha256:{spec.digest}",
         f"Signature: sha256:{spec.signature}",
         "",
-        "Unknowns, in order (eqs. 32, 49): grid node k = first + local index, sizes n1 = a/h, nd = (b - a)/h,",
-        "n2 = (ℓ - b)/h, n = n1 + nd + n2, K = κδ²/2 (= E for κ = 2E/δ², eq. 9):",
     ]
+    if lay.patches == 1:
+        lines += ["Unknowns, in order (eqs. 32, 49): grid node k = first + local index, sizes n1 = a/h, nd = (b - a)/h,",
+                  "n2 = (ℓ - b)/h, n = n1 + nd + n2, K = κδ²/2 (= E for κ = 2E/δ², eq. 9):"]
+    else:
+        lines += ["Unknowns, in order (eqs. 32, 49; extensions §3): grid node k = first + local index, sizes n1 = a1/h,",
+                  "nd_i = (b_i - a_i)/h, ng_i = (a_{i+1} - b_i)/h, n2 = (ℓ - bP)/h, n their sum, K = κδ²/2 (= E for",
+                  "κ = 2E/δ², eq. 9):"]
     for name, _, first, size in spec.copy_starts:
         desc = next(c.description for c in lay.copies if c.name == name)
-        lines.append(f"  u_{name}: {desc}, nodes {linear_code(first)} .. {linear_code(_add(first, size, (0, 0, 0, -1)))}")
+        lines.append(f"  u_{name}: {desc}, nodes {linear_code(first)} .. {linear_code(_add(first, size, _const(-1, first)))}")
     lines.append("Rows, in order (one per node):")
     for b in spec.blocks:
         lines.append(f"  [{b.nodes}] {b.formula}    ({b.title}, eq. {b.equation})")
@@ -91,11 +106,12 @@ def _data(spec: KernelSpec) -> list[str]:
     floats = "\n    ".join(f"{float_literal(v)}," + " " * max(1, 24 - len(float_literal(v))) + f"# [{i}] {value_text(spec, i)}"
                            for i, (v, _) in enumerate(spec.coefficients))
     scale_of = ", ".join(str(s) for _, s in spec.coefficients)
-    copies = ",\n    ".join(f'("{name}", {first}, {_add(first, size, (0, 0, 0, -1))})'
+    copies = ",\n    ".join(f'("{name}", {first}, {_add(first, size, _const(-1, first))})'
                             for name, _, first, size in spec.copy_starts)
     rules = ",\n    ".join(f"({c}, {b}, {r!r})" for c, b, r in spec.size_rules)
     return [
         f'METHOD = "{method}"', f'BC = "{bc}"', f'VARIANT = "{variant}"', f"M = {m}",
+        *([f"PATCHES = {lay.patches}"] if lay.patches != 1 else []),
         f'SIGNATURE = "{spec.signature}"', f"LOWER, UPPER = {spec.lower}, {spec.upper}",
         f"SCALES = {SCALE_NAMES!r}",
         "# EXACT[i] = (numerator, denominator) of COEFF[i]; entry i is COEFF[i] * SCALES[SCALE_OF[i]].",
@@ -103,10 +119,12 @@ def _data(spec: KernelSpec) -> list[str]:
         f"COEFF = np.array([\n    {floats}\n])",
         f"SCALE_OF = ({scale_of},)",
         "# COPIES[i] = (name, first node, last node) of the i-th block of unknowns, in unknown order (the map P",
-        "# of eqs. 32, 49); a node (c1, c2, c3, c0) is c1·n1 + c2·nd + c3·n2 + c0. SIZE_FORM: size() likewise.",
+        ("# of eqs. 32, 49); a node (c1, c2, c3, c0) is c1·n1 + c2·nd + c3·n2 + c0. SIZE_FORM: size() likewise."
+         if lay.patches == 1 else
+         f"# of eqs. 32, 49); a node (c..., c0) is c · ({_args(spec)}) + c0. SIZE_FORM: size() likewise."),
         f"COPIES = (\n    {copies},\n)",
         f"SIZE_FORM = {spec.total}",
-        "# SIZE_RULES[i] = (c, bound, reason): the layout needs c · (n1, nd, n2) ≥ bound (symbolic.layouts.size_rules).",
+        f"# SIZE_RULES[i] = (c, bound, reason): the layout needs c · ({_args(spec)}) ≥ bound (symbolic.layouts.size_rules).",
         f"SIZE_RULES = (\n    {rules},\n)" if rules else "SIZE_RULES = ()",
         "",
     ]
@@ -148,7 +166,7 @@ def _modulus(s, lo: str, hi: str) -> str:
 
 def _banded(spec: KernelSpec) -> list[str]:
     out = [
-        "def banded(n1, nd, n2, V, E, ab):",
+        f"def banded({_args(spec)}, V, E, ab):",
         '    """Fill ``ab`` (shape (LOWER + UPPER + 1, size), zeros) with ab[UPPER + i - j, j] = A[i, j].',
         "",
         "    ``V`` from :func:`values`; ``E`` the nodal moduli E_k at the grid nodes 0..n (ones when a constant",
@@ -156,12 +174,12 @@ def _banded(spec: KernelSpec) -> list[str]:
         "    entry (exact value · scale), the term and stencil weight it comes from, and the node relative to",
         "    the row's node k; a bond's entry is half its weight times E_k + E_{k+o}.",
         '    """',
-        "    n = n1 + nd + n2",
+        _n(spec),
     ]
-    row = (0, 0, 0, 0)
+    row = (0,) * (spec.layout.size_count + 1)
     for b in spec.blocks:
         count = b.family.count if b.family else (b.slices[0].count if b.slices else b.clips[0].count)
-        last = _add(row, count, (0, 0, 0, -1))
+        last = _add(row, count, _const(-1, row))
         out.append(f"    # eq. {b.equation}, {b.title}: rows {linear_code(row)} .. {linear_code(last)} "
                    f"(nodes {b.nodes}): {b.formula}")
         row = _add(row, count)
@@ -195,13 +213,14 @@ def _banded(spec: KernelSpec) -> list[str]:
                     f"V[i] * E[{linear_code(c.node)} + t]"]
         if b.family:
             f = b.family
+            lo = f"({f.ends[0]})" if " " in f.ends[0] else f.ends[0]
             out += [
-                f"    # {f.label}: row k uses the horizon q(k) h, q(k) = min(k - {f.ends[0]}, M, {f.ends[1]} - k) "
+                f"    # {f.label}: row k uses the horizon q(k) h, q(k) = min(k - {lo}, M, {f.ends[1]} - k) "
                 f"(eq. {b.equation}),",
                 "    # entries on the unknowns at k + o, |o| ≤ q(k): V[FAMILY[q, o + M]] · (E_k + E_{k+o}) off the",
                 "    # diagonal, V[FAMILY[q, M]] · E_k + Σ_o V[FAMILY[q, o + M]] · (E_k − E_{k+o}) on it (values at FAMILY)",
                 f"    k = np.arange({linear_code(f.first)}, {linear_code(f.first)} + {linear_code(f.count)})",
-                f"    q = np.minimum(np.minimum(k - {f.ends[0]}, M), {f.ends[1]} - k)",
+                f"    q = np.minimum(np.minimum(k - {lo}, M), {f.ends[1]} - k)",
                 f"    col = k - ({linear_code(f.first)}) + {linear_code(f.col)}",
                 "    # rows with the full horizon q = M are one contiguous run: plain diagonal slices;",
                 "    # only the (at most 2M - 2) rows with q < M near the ends of the run go through the gather",
@@ -230,29 +249,37 @@ def _banded(spec: KernelSpec) -> list[str]:
 
 
 def _functions(spec: KernelSpec) -> list[str]:
+    args = _args(spec)
+    if spec.layout.patches == 1:
+        violation = ['    """The reason of the first size rule that (n1, nd, n2) breaks, or None when all hold."""',
+                     "    for (c1, c2, c3), bound, reason in SIZE_RULES:",
+                     "        if c1 * n1 + c2 * nd + c3 * n2 < bound:"]
+    else:
+        violation = [f'    """The reason of the first size rule that ({args}) break, or None when all hold."""',
+                     f"    sizes = ({args})",
+                     "    for c, bound, reason in SIZE_RULES:",
+                     "        if sum(ci * si for ci, si in zip(c, sizes)) < bound:"]
     out = [
-        "def size(n1, nd, n2):",
+        f"def size({args}):",
         '    """Number of unknowns (= rows)."""',
-        "    n = n1 + nd + n2",
+        _n(spec),
         f"    return {linear_code(spec.total)}",
         "",
         "",
-        "def bands(n1, nd, n2):",
+        f"def bands({args}):",
         '    """(lower, upper) bandwidths."""',
         "    return LOWER, UPPER",
         "",
         "",
-        "def size_violation(n1, nd, n2):",
-        '    """The reason of the first size rule that (n1, nd, n2) breaks, or None when all hold."""',
-        "    for (c1, c2, c3), bound, reason in SIZE_RULES:",
-        "        if c1 * n1 + c2 * nd + c3 * n2 < bound:",
+        f"def size_violation({args}):",
+        *violation,
         "            return reason",
         "    return None",
         "",
         "",
-        "def copy_nodes(n1, nd, n2):",
+        f"def copy_nodes({args}):",
         '    """Grid node of every unknown, in unknown order (the map P of the copies, eqs. 32, 49)."""',
-        "    n = n1 + nd + n2",
+        _n(spec),
         "    return np.concatenate((",
     ]
     for name, _, first, size in spec.copy_starts:
@@ -282,9 +309,9 @@ def _functions(spec: KernelSpec) -> list[str]:
 
 
 def _rhs_and_grid(spec: KernelSpec) -> list[str]:
-    out = ["def rhs(n1, nd, n2, fb, g, u0, ul, out):",
+    out = [f"def rhs({_args(spec)}, fb, g, u0, ul, out):",
            '    """Fill ``out`` (zeros, length size) with the load vector; ``fb`` holds f_b at nodes 0..n."""',
-           "    n = n1 + nd + n2"]
+           _n(spec)]
     for r in spec.rhs:
         row = linear_code(r.row)
         if r.kind == "fb":
@@ -293,19 +320,31 @@ def _rhs_and_grid(spec: KernelSpec) -> list[str]:
         else:
             out.append(f"    out[{row}] = {r.kind}")
     out += ["    return out", "", "",
-            "def to_grid(n1, nd, n2, U):",
-            '    """Displacement on the grid nodes 0..n: FD copies on [0, a) and (b, ℓ], PD copy on [a, b]."""',
-            "    n = n1 + nd + n2"]
+            f"def to_grid({_args(spec)}, U):",
+            '    """Displacement on the grid nodes 0..n: FD copies on [0, a) and (b, ℓ], PD copy on [a, b]."""'
+            if spec.layout.patches == 1 else
+            '    """Displacement on the grid nodes 0..n: FD copies off the patches, PD copy i on [a_i, b_i]."""',
+            _n(spec)]
     pieces = []
-    for name, start, first, size in spec.copy_starts:
-        lo = {"G": (0, 0, 0, 0), "L": (0, 0, 0, 0), "P": (1, 0, 0, 0), "R": (1, 1, 0, 1)}[name]
-        hi = {"G": (1, 1, 1, 0), "L": (1, 0, 0, -1), "P": (1, 1, 0, 0), "R": (1, 1, 1, 0)}[name]
+    for (name, start, first, size), copy in zip(spec.copy_starts, spec.layout.copies):
+        lo, hi = _owned(name, copy)
         a = _add(start, lo, _neg(first))
-        b = _add(start, hi, _neg(first), (0, 0, 0, 1))
+        b = _add(start, hi, _neg(first), _const(1, first))
         pieces.append(f"U[{linear_code(a)}:{linear_code(b)}]")
     out.append(f"    return np.concatenate(({', '.join(pieces)},))" if len(pieces) > 1 else f"    return {pieces[0]}")
     out.append("")
     return out
+
+
+def _owned(name: str, copy) -> tuple[tuple, tuple]:
+    """The nodes a copy gives the grid: all of G; L to a − h, R from b + h, a gap copy F_i strictly
+    between b_i and a_{i+1}; a PD copy its patch [a, b] (without the overlaps)."""
+    first, last = copy.first.vector(), copy.last.vector()
+    if name.startswith("P"):
+        return (*first[:-1], 0), (*last[:-1], 0)
+    shift_lo = 1 if name[0] in "RF" else 0
+    shift_hi = 1 if name[0] in "LF" else 0
+    return _add(first, _const(shift_lo, first)), _add(last, _const(-shift_hi, last))
 
 
 def render(spec: KernelSpec, cached: bool = False) -> str:

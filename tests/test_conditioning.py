@@ -20,7 +20,7 @@ VARIANTS = (("FDM", "text"), ("MDCM", "text"), ("MSCM", "text"), ("MSCM", "publi
 def matrix(method, variant, bc, delta, m):
     case = paper_case(method, bc, delta, m, variant)
     sizes = grid_sizes(case)
-    return assemble(kernel(method, bc, m, variant), *sizes, case.disc.h, case.problem.E,
+    return assemble(kernel(method, bc, m, variant), sizes, case.disc.h, case.problem.E,
                     np.zeros(sum(sizes) + 1)).sparse()
 
 

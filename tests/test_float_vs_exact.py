@@ -23,7 +23,7 @@ def _cond(case, method):
     case = changed(case, method=method)
     shape = grid_sizes(case)
     p, d = case.problem, case.disc
-    system = assemble(kernel(method, p.bc, d.m, d.kernel_variant), *shape, d.h, p.E, np.zeros(sum(shape) + 1))
+    system = assemble(kernel(method, p.bc, d.m, d.kernel_variant), shape, d.h, p.E, np.zeros(sum(shape) + 1))
     return np.linalg.cond(system.dense())
 
 

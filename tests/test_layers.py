@@ -30,10 +30,10 @@ def test_float_path_does_not_import_sympy():
         u, refined = {}, {}
         for method in ("FDM", "MSCM", "VHCM", "MDCM"):
             kernel = shipped_kernel(method, "mixed", 2, "text")
-            system = assemble(kernel, n1, nd, n2, h, 1.0, fb(x), 4 * 27.0, 0.0, 0.0)
+            system = assemble(kernel, (n1, nd, n2), h, 1.0, fb(x), 4 * 27.0, 0.0, 0.0)
             u[method] = system.to_grid(solve(system))
-            b = dd_rhs(kernel, n1, nd, n2, fb(x), 4 * 27.0, 0.0, 0.0)
-            refined[method] = refined_solve(kernel, n1, nd, n2, h, 1, 1, system.ab, b)
+            b = dd_rhs(kernel, (n1, nd, n2), fb(x), 4 * 27.0, 0.0, 0.0)
+            refined[method] = refined_solve(kernel, (n1, nd, n2), h, 1, 1, system.ab, b)
         d = signed_max(delta(u["MSCM"], u["FDM"]))
         assert 0.02 < d[0] < 0.03, d
         assert all(r.converged for r in refined.values())

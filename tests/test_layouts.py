@@ -33,7 +33,7 @@ def test_smallest_accepted_systems_are_nonsingular(method, variant, bc, m):
     for _ in range(3):
         sizes = next(gen)
         h = Fraction(1, 4)
-        system = assemble(kernel(method, bc, m, variant), *sizes, h, 1, [Fraction(1)] * (sum(sizes) + 1),
+        system = assemble(kernel(method, bc, m, variant), sizes, h, 1, [Fraction(1)] * (sum(sizes) + 1),
                           1, 0, 0, "exact")
         solve_exact(system)
 

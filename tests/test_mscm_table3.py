@@ -81,7 +81,7 @@ def test_table3_left_side_is_published(bc, m):
 def _exact_matrix(variant, bc, m, sizes):
     mod = kernel("MSCM", bc, m, variant)
     n = sum(sizes)
-    system = assemble(mod, *sizes, Fraction(1, 4 * m), 1, [Fraction(0)] * (n + 1), 0, 0, 0, "exact")
+    system = assemble(mod, sizes, Fraction(1, 4 * m), 1, [Fraction(0)] * (n + 1), 0, 0, 0, "exact")
     size = system.size
     dense = np.zeros((size, size), dtype=object)
     dense[:] = Fraction(0)

@@ -72,7 +72,7 @@ def _matrices(case):
         other = changed(case, method=method)
         sizes = grid_sizes(other)
         mod = kernel(method, case.problem.bc, case.disc.m, other.disc.kernel_variant)
-        out[method] = assemble(mod, *sizes, case.disc.h, case.problem.E, np.zeros(sum(sizes) + 1))
+        out[method] = assemble(mod, sizes, case.disc.h, case.problem.E, np.zeros(sum(sizes) + 1))
     return out
 
 

@@ -49,7 +49,7 @@ def _entries(singles, pairs):
 @pytest.mark.parametrize("m", [1, 2, 5, 8])
 def test_paired_runs_cover_the_band_once(method, variant, bc, m):
     case, sizes, _, system = _system(method, bc, m, Fraction(m, 40), variant=variant)
-    A = dd_matrix(system.kernel, *sizes, *_constants(case))
+    A = dd_matrix(system.kernel, sizes, *_constants(case))
     plan = run_plan(A.hi, A.lo, A.lower, A.upper)
     singles, pairs = pair_runs(plan)
     assert _entries(singles, pairs) == _entries(plan, [])
@@ -60,7 +60,7 @@ def test_paired_runs_cover_the_band_once(method, variant, bc, m):
 def test_paired_residual_is_double_double_accurate():
     case, sizes, _, system = _system("VHCM", "mixed", 6, Fraction(1, 10))
     h, E, kf = _constants(case)
-    A = dd_matrix(system.kernel, *sizes, h, E, kf)
+    A = dd_matrix(system.kernel, sizes, h, E, kf)
     assert A._diagonals()[1]
     exact_ab = np.zeros(A.hi.shape, dtype=object)
     system.kernel.banded(*sizes, system.kernel.values(Fraction(1), h, kf, Fraction, E=E),
@@ -123,8 +123,8 @@ def test_noise_floor_predicts_where_refinement_stagnates():
     double-double residual; the one-solve estimate must be of that size."""
     case, sizes, data, system = _system("FDM", "mixed", 8, Fraction(8, 3 * 10 ** 5))
     lu = SegmentedLU(system.ab, system.lower, system.upper)
-    A = dd_matrix(system.kernel, *sizes, *_constants(case))
-    b = dd_rhs(system.kernel, *sizes, data.fb, data.g, data.u0, data.ul)
+    A = dd_matrix(system.kernel, sizes, *_constants(case))
+    b = dd_rhs(system.kernel, sizes, data.fb, data.g, data.u0, data.ul)
     xh, xl = np.zeros(A.size), np.zeros(A.size)
     corrections, noise = [], None
     for step in range(9):

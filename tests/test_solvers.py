@@ -18,7 +18,7 @@ def _system(arithmetic, method="MSCM", variant="published", m=4, outer=9):
     h = Fraction(1, 3 * m)
     xs = [k * h for k in range(n1 + nd + n2 + 1)]
     fb = [-12 * t * t + Fraction(1, 7) for t in xs]
-    return assemble(kernel(method, "mixed", m, variant), n1, nd, n2, h, Fraction(5, 3), fb, Fraction(9, 2),
+    return assemble(kernel(method, "mixed", m, variant), (n1, nd, n2), h, Fraction(5, 3), fb, Fraction(9, 2),
                     Fraction(1, 3), 0, arithmetic)
 
 
@@ -69,7 +69,7 @@ def test_segmented_lu_matches_lapack_on_large_systems(method, variant, bc, m):
     rng = np.random.default_rng(7)
     n1, nd, n2 = 1500 + m, 1200, 1700
     h = Fraction(1, 900)
-    system = assemble(kernel(method, bc, m, variant), n1, nd, n2, h, 2.0, rng.standard_normal(n1 + nd + n2 + 1),
+    system = assemble(kernel(method, bc, m, variant), (n1, nd, n2), h, 2.0, rng.standard_normal(n1 + nd + n2 + 1),
                       0.3, 0.1, -0.2)
     assert system.size > 2048
     ref = scipy.linalg.solve_banded((system.lower, system.upper), system.ab, system.rhs)

@@ -100,13 +100,13 @@ def exact_refined(case):
     data = nodal(changed(case, arithmetic="exact"))
     ref = reference(case)
     fmod = kernel("FDM", p.bc, d.m)
-    fab = assemble(fmod, *fsizes, h, E, ref.data.fb, arithmetic="float64").ab
+    fab = assemble(fmod, fsizes, h, E, ref.data.fb, arithmetic="float64").ab
     XF = exact_refined_solve(fmod, fsizes, h, E, 1, data.fb, data.g, data.u0, data.ul, fab)
     XF = fmod.to_grid(*fsizes, XF)
     cmod = kernel(d.method, p.bc, d.m, d.kernel_variant)
     sizes = grid_sizes(case)
-    cab = assemble(cmod, *sizes, h, E, ref.data.fb, arithmetic="float64", kappa_factor=d.kappa_factor).ab
-    offset = XF[copy_nodes(cmod, *sizes)]
+    cab = assemble(cmod, sizes, h, E, ref.data.fb, arithmetic="float64", kappa_factor=d.kappa_factor).ab
+    offset = XF[copy_nodes(cmod, sizes)]
     XC = exact_refined_solve(cmod, sizes, h, E, d.kappa_factor, data.fb, data.g, data.u0,
                              data.ul, cab, offset=offset)
     diff = cmod.to_grid(*sizes, XC) - XF
@@ -158,7 +158,7 @@ def test_copy_nodes_match_the_layout():
                 sizes = grid_sizes(case)
                 expected = _layout_nodes(method, bc, m, variant, sizes)
                 mod = kernel(method, bc, m, variant)
-                assert np.array_equal(copy_nodes(mod, *sizes), expected), (method, bc, m)
+                assert np.array_equal(copy_nodes(mod, sizes), expected), (method, bc, m)
 
 
 def test_copy_nodes_takes_the_kernels_own_map():
@@ -168,7 +168,7 @@ def test_copy_nodes_takes_the_kernels_own_map():
     stated, asked = _layout_nodes("MSCM", "mixed", 2, "text", sizes)[::-1].copy(), []
     stating = SimpleNamespace(size=mod.size, to_grid=mod.to_grid,
                               copy_nodes=lambda *args: asked.append(args) or stated)
-    assert np.array_equal(copy_nodes(stating, *sizes), stated) and asked == [sizes]
+    assert np.array_equal(copy_nodes(stating, sizes), stated) and asked == [sizes]
 
 
 def test_double_double_matrix_is_the_exact_matrix_rounded():
@@ -176,8 +176,8 @@ def test_double_double_matrix_is_the_exact_matrix_rounded():
     sizes = grid_sizes(case)
     mod = kernel("VHCM", "mixed", 3)
     h, E = case.disc.h, case.problem.E
-    A = dd_matrix(mod, *sizes, h, E, 1)
-    exact = assemble(mod, *sizes, h, E, np.zeros(sum(sizes) + 1, dtype=object), arithmetic="exact").ab
+    A = dd_matrix(mod, sizes, h, E, 1)
+    exact = assemble(mod, sizes, h, E, np.zeros(sum(sizes) + 1, dtype=object), arithmetic="exact").ab
     for d in range(exact.shape[0]):
         for j in range(0, exact.shape[1], 7):
             err = Fraction(A.hi[d, j]) + Fraction(A.lo[d, j]) - exact[d, j]

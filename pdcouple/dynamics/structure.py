@@ -107,7 +107,7 @@ def coupled_system(method: str, m: int, variant: str | None, sizes: tuple[int, i
     from pdcouple.symbolic.layouts import build_layout
     mod = kernel(method, bc, m, variant or "text")
     n = sum(sizes)
-    system = assemble(mod, *sizes, h, E, [0] * (n + 1) if arithmetic != "float64" else np.zeros(n + 1),
+    system = assemble(mod, sizes, h, E, [0] * (n + 1) if arithmetic != "float64" else np.zeros(n + 1),
                       arithmetic=arithmetic)
     layout = build_layout(method, bc, m, variant or "text")
     structure = layout_structure(layout, mod.copy_nodes(*sizes), sizes)
