@@ -23,7 +23,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .layouts import Layout, Term, anchor_code, size_rules
+from .layouts import Layout, Term
+from .sizes import anchor_code, size_rules
 from .provenance import GENERATOR, VERSION, expected_signature, generator_digest
 
 __all__ = ["GENERATOR", "VERSION", "SCALE_NAMES", "Slice", "ClipOp", "FamilyOp", "RhsOp", "BlockSpec", "KernelSpec",
