@@ -88,6 +88,8 @@ def _forward(rows: list[dict], rhs: list, lower: int, stop: int, pivot_key=None,
                 if col > j:
                     target[col] = target.get(col, 0) - factor * value
             rhs[i] = rhs[i] - factor * pr
+        for i in range(j + 1, min(n, j + lower + 1)):
+            rows[i].pop(j, None)    # an exact zero left by earlier fill: column j is eliminated below j
         if tick is not None:
             tick()
 
