@@ -40,7 +40,8 @@ def _parser() -> argparse.ArgumentParser:
 
     solve = sub.add_parser("solve", help="solve coupled systems and report Δ_max (eqs. 65–67)")
     for opt in SOLVE_OPTIONS:
-        solve.add_argument(opt.flag, dest=opt.field, default=None, help=f"{opt.help} (default {opt.default})")
+        solve.add_argument(opt.flag, dest=opt.field, default=None, help=f"{opt.help} (default {opt.default})",
+                           action="append" if opt.repeat else "store")
     solve.add_argument("--json", action="store_true", help="print one JSON object per combination (JSON Lines; "
                                                            "default: a Markdown table)")
 

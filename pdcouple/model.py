@@ -167,14 +167,19 @@ def make_problem(*, length, bc="mixed", E=1, solution=None, patches=None, a=None
 
     ``solution`` (default ``x**4``) or ``body_force`` (with ``traction`` for the mixed problem, default 0),
     not both. ``E`` may be an expression of x."""
+    names = ("a", "b")
     if patches is None:
         patches = () if a is None and b is None else ((a, b),)
     elif a is not None or b is not None:
         raise InputError("patches", "give the patches or a and b, not both")
+    else:
+        names = ("patches", "patches")
     items = []
     for item in patches:
+        if not isinstance(item, Patch) and (isinstance(item, (str, bytes)) or len(item) != 2):
+            raise InputError("patches", f"each patch is a pair (a, b), got {item!r}")
         pa, pb = (item.a, item.b) if isinstance(item, Patch) else item
-        items.append(Patch(a=_rational(pa, "a"), b=_rational(pb, "b")))
+        items.append(Patch(a=_rational(pa, names[0]), b=_rational(pb, names[1])))
     if solution is not None and body_force is not None:
         raise InputError("body_force", "a manufactured solution and a given load exclude each other: give one")
     if body_force is None:
@@ -272,14 +277,14 @@ def _patch_rules(problem: Problem, disc: Discretization) -> tuple[Patch, ...]:
                          (f"patch {_named(last)}: " if several else "") +
                          f"the overlap [b, b + δ] must lie in the bar: b = {fraction_str(last.b)} must be "
                          f"≤ ℓ − δ = {fraction_str(length - delta)} for {disc.method}")
-    for p, q in zip(problem.patches, problem.patches[1:]):
+    for i, (p, q) in enumerate(zip(problem.patches, problem.patches[1:]), start=1):
         pair = f"patches {_named(p)} and {_named(q)}"
         if q.a <= p.b:
             raise InputError("patches", f"{pair}: must be ordered along the bar without touching, "
-                                        f"a_1 < b_1 < a_2 < …")
+                                        f"a1 < b1 < a2 < …")
         if q.a - p.b < 2 * delta + disc.h:
             raise InputError("patches", f"{pair}: the finite-difference region between them must hold both "
-                                        f"overlaps and at least one finite-difference row: a − b = "
+                                        f"overlaps and at least one finite-difference row: a{i + 1} − b{i} = "
                                         f"{fraction_str(q.a - p.b)} must be ≥ 2δ + h = "
                                         f"{fraction_str(2 * delta + disc.h)} for {disc.method}")
     return problem.patches

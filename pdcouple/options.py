@@ -30,6 +30,18 @@ def _deltas(text):
     return list(dict.fromkeys(parse_positive(item, "delta") for item in _items(text, "delta")))
 
 
+def _patch(text) -> tuple:
+    """``A:B`` → (a, b), exact."""
+    parts = str(text).split(":")
+    if len(parts) != 2:
+        raise InputError("patches", f"a patch is written A:B, e.g. 1/2:1, got {text!r}")
+    return tuple(parse_rational(part.strip(), "patches") for part in parts)
+
+
+def _patches(items):
+    return [_patch(item) for item in ([items] if isinstance(items, str) else items)]
+
+
 def _ms(text):
     return list(dict.fromkeys(parse_int(item, "m", minimum=1, maximum=4096) for item in _items(text, "m")))
 
@@ -41,6 +53,7 @@ class Option:
     help: str
     default: object
     parse: Callable
+    repeat: bool = False
 
 
 SOLVE_OPTIONS = (
@@ -55,6 +68,8 @@ SOLVE_OPTIONS = (
     Option("--length", "length", "bar length ℓ (exact: 3, 7/2 or 3.5)", "3", lambda t: parse_positive(t, "length")),
     Option("--a", "a", "left interface a of the nonlocal patch", "1", lambda t: parse_rational(t, "a")),
     Option("--b", "b", "right interface b of the nonlocal patch", "2", lambda t: parse_rational(t, "b")),
+    Option("--patch", "patches", "a nonlocal patch A:B, e.g. 1/2:1; repeat for several (extensions §3), instead of "
+           "--a/--b", None, _patches, repeat=True),
     Option("--delta", "delta", "comma-separated horizons δ, e.g. 1/8,1/16", "1/8", _deltas),
     Option("--m", "m", "comma-separated ratios m = δ/h", "2", _ms),
     Option("--E", "E", "modulus of elasticity: a positive rational or an expression E(x), e.g. '1 + x/4'", "1",
@@ -72,7 +87,12 @@ SOLVE_OPTIONS = (
 def parse_options(values: dict) -> dict:
     """{field: parsed value} from {field: raw string} (defaults filled in)."""
     out = {}
+    several = values.get("patches") is not None
+    if several and (values.get("a") is not None or values.get("b") is not None):
+        raise InputError("patches", "give the patches (--patch) or a and b (--a/--b), not both")
     for opt in SOLVE_OPTIONS:
         raw = values.get(opt.field) if values.get(opt.field) is not None else opt.default
+        if several and opt.field in ("a", "b"):
+            raw = None
         out[opt.field] = None if raw is None else opt.parse(raw)
     return out

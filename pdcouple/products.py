@@ -81,8 +81,9 @@ class Context:
                    m=m)
 
     def vmax_key(self, method, problem, delta) -> Key | None:
-        """The v_max product matching the method's horizon profile; None where no closed form exists."""
-        if method in ("FDM", "PD") or not self.scene.polynomial(problem):
+        """The v_max product matching the method's horizon profile; None where no closed form exists (the
+        closed form of section 3.2 is that of one patch: none for several, extensions §3)."""
+        if method in ("FDM", "PD") or len(problem.patches) != 1 or not self.scene.polynomial(problem):
             return None
         return key("v_max", bc=problem.bc, solution=problem.solution, delta=delta, horizon=horizon_of(method))
 

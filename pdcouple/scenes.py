@@ -38,8 +38,8 @@ SCHEMA = {
     "load": {"solution": ("str_or_bc_table", False), "body_force": ("str", False), "traction": ("rational", False),
              "left_value": ("rational", False), "right_value": ("rational", False)},
     "boundary": {"right": ("bc_list", True)},
-    "nonlocal": {"a": ("rational", True), "b": ("rational", True), "delta": ("rational_list", True),
-                 "m": ("int_list", True)},
+    "nonlocal": {"a": ("rational", False), "b": ("rational", False), "patches": ("patch_list", False),
+                 "delta": ("rational_list", True), "m": ("int_list", True)},
     "methods": {"use": ("method_list", False), "variant": ("variant_rule", False),
                 "mscm_variant": ("variant_rule", False), "arithmetic": ("str", False),
                 "delta_method": ("str", False), "reference": ("str", False)},
@@ -259,6 +259,29 @@ def _solutions(check: _Checker, load: dict, problems_bc: list[str], E, length: F
             for bc in problems_bc]
 
 
+def _patches(check: _Checker, nonlocal_: dict, length: Fraction) -> tuple[model.Patch, ...]:
+    """[nonlocal] a and b (one patch) or patches = [["a1", "b1"], …] (extensions §3), not both."""
+    if "patches" in nonlocal_:
+        if "a" in nonlocal_ or "b" in nonlocal_:
+            check.fail("nonlocal", "patches", nonlocal_["patches"], "and a, b exclude each other: give one")
+        value = nonlocal_["patches"]
+        if not isinstance(value, list) or not value or not all(isinstance(v, list) and len(v) == 2 for v in value):
+            check.fail("nonlocal", "patches", value, "must be a non-empty list of [a, b] pairs, e.g. "
+                                                     "[[\"1/2\", \"1\"], [\"2\", \"5/2\"]]")
+        pairs = [(check.rational("nonlocal", "patches", pa), check.rational("nonlocal", "patches", pb))
+                 for pa, pb in value]
+    else:
+        for key in ("a", "b"):
+            if key not in nonlocal_:
+                check.fail("nonlocal", key, None, "is required in [nonlocal] (or give patches)")
+        pairs = [(check.rational("nonlocal", "a", nonlocal_["a"]), check.rational("nonlocal", "b", nonlocal_["b"]))]
+        a, b = pairs[0]
+        if not 0 < a < b < length:
+            check.fail("nonlocal", "a" if not 0 < a < length else "b", nonlocal_["a" if not 0 < a < length else "b"],
+                       f"must satisfy 0 < a < b < ℓ = {fraction_str(length)}")
+    return tuple(model.Patch(a=a, b=b) for a, b in pairs)
+
+
 def _modulus(check: _Checker, value, length: Fraction):
     """[bar] E: a positive rational, or an expression E(x) positive and finite on the closed bar."""
     if isinstance(value, int) and not isinstance(value, bool):
@@ -349,10 +372,7 @@ def load_scene(path: str | Path) -> Scene:
     if length <= 0:
         check.fail("bar", "length", bar.get("length"), "must be positive")
     E = _modulus(check, bar.get("E", "1"), length)
-    a, b = check.rational("nonlocal", "a", nonlocal_["a"]), check.rational("nonlocal", "b", nonlocal_["b"])
-    if not 0 < a < b < length:
-        check.fail("nonlocal", "a" if not 0 < a < length else "b", nonlocal_["a" if not 0 < a < length else "b"],
-                   f"must satisfy 0 < a < b < ℓ = {fraction_str(length)}")
+    patches = _patches(check, nonlocal_, length)
     deltas = check.listed("nonlocal", "delta", nonlocal_["delta"], check.rational)
     if any(d <= 0 for d in deltas):
         check.fail("nonlocal", "delta", nonlocal_["delta"], "must be positive")
@@ -368,7 +388,7 @@ def load_scene(path: str | Path) -> Scene:
         pairs = [(bc, {"solution": "0"}) for bc in bcs]
     else:
         check.fail("load", "solution", None, "or body_force is required in [load]")
-    problems = tuple(model.Problem(length=length, bc=bc, E=E, patches=(model.Patch(a=a, b=b),), **fields)
+    problems = tuple(model.Problem(length=length, bc=bc, E=E, patches=patches, **fields)
                      for bc, fields in pairs)
     use = check.listed("methods", "use", methods.get("use", list(words.COUPLINGS)),
                        lambda s, k, v: check.choice(s, k, v, words.METHODS), strict=True)

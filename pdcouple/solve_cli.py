@@ -22,7 +22,8 @@ def scene_from_options(values: dict):
     from .scenes import Scene
     raw = parse_options(values)
     problem = model.make_problem(length=raw["length"], bc=raw["bc"], E=raw["E"], solution=raw["solution"],
-                                 a=raw["a"], b=raw["b"], body_force=raw["body_force"], traction=raw["traction"])
+                                 a=raw["a"], b=raw["b"], patches=raw["patches"], body_force=raw["body_force"],
+                                 traction=raw["traction"])
     options = model.make_options(arithmetic=raw["arithmetic"], delta_method=raw["delta_method"],
                                  reference=raw["reference"])
     problem_data(problem, options.arithmetic)

@@ -27,7 +27,7 @@ FIELDS = {
     "traction": ("--traction", "load", "traction"),
     "a": ("--a", "nonlocal", "a"),
     "b": ("--b", "nonlocal", "b"),
-    "patches": ("--a", "nonlocal", "a"),
+    "patches": ("--patch", "nonlocal", "patches"),
     "delta": ("--delta", "nonlocal", "delta"),
     "m": ("--m", "nonlocal", "m"),
     "method": ("--method", "methods", "use"),
