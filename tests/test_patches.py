@@ -62,11 +62,11 @@ def test_a_quartic_differs_from_fdm_in_every_patch():
 
 
 @pytest.mark.parametrize("reference", ["FDM", "PD"])
-@pytest.mark.parametrize("E", ["1", "1 + x/4"])
-def test_stable_delta_matches_40_digits(reference, E):
+@pytest.mark.parametrize("E, bc", [("1", "dirichlet"), ("1 + x/4", "mixed")])
+def test_stable_delta_matches_40_digits(reference, E, bc):
     for method, variant in COUPLED[:2] + COUPLED[-1:]:
         kw = dict(method=method, variant=variant, delta="1/16", m=4, length=3, patches=[("1/2", "1"), ("2", "5/2")],
-                  bc="mixed", E=E, reference=reference)
+                  bc=bc, E=E, reference=reference)
         fast = pdcouple.solve(**kw, arithmetic="float64", delta_method="stable")
         slow = pdcouple.solve(**kw, arithmetic="mpmath:40")
         want = np.array([float(v) for v in slow.delta])
