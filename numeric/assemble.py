@@ -3,7 +3,7 @@
 :func:`assemble` calls a generated kernel's ``values``, ``banded`` and ``rhs`` functions; the
 matrix is held in the ``scipy.linalg.solve_banded`` layout ``ab[u + i - j, j] = A[i, j]`` with the
 rows exactly as the paper writes them (sections 5.2–5.4). The modulus is a constant (folded into
-the kernel's values) or the vector of nodal values E_k (extensions §1), which the kernel's
+the kernel's values) or the vector of nodal values E_k (docs/discretization.md), which the kernel's
 ``banded`` applies. No coefficient is typed here.
 """
 from __future__ import annotations
@@ -85,7 +85,7 @@ def nodal_moduli(E, n: int, conv, dtype) -> tuple[object, np.ndarray]:
 def assemble(kernel: ModuleType, sizes: tuple[int, ...], h, E, fb, g=0, u0=0, ul=0,
              arithmetic: str = "float64", kappa_factor=1) -> System:
     """Assemble the kernel's system on sizes (n1, nd, n2) (the 2P + 1 sizes of a kernel of P patches,
-    extensions §3) with spacing h and modulus E.
+    docs/discretization.md) with spacing h and modulus E.
 
     ``E`` is a number (a constant modulus) or the array of E_k = E(x_k) at the grid nodes 0..n;
     ``fb`` holds f_b at the grid nodes 0..n (an array of floats, Fractions or mpf); ``g`` is the

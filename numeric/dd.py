@@ -13,7 +13,7 @@ itself (``numeric.refine``); nothing here knows about matrices.
 * :func:`dd_from_fraction`, :func:`dd_from_values`: the double-double nearest to exact rationals.
 * :class:`DDArray`, :class:`DDBand`: arrays of double-doubles with +, −, * and indexing, so that a
   generated kernel's ``banded`` fills a double-double band from nodal moduli E_k that vary
-  (extensions §1) exactly as it fills a float one.
+  (docs/discretization.md) exactly as it fills a float one.
 
 Main entry points: :func:`two_sum`, :func:`accumulate`, :func:`dd_from_values`, :class:`DDArray`.
 """

@@ -16,7 +16,7 @@ from __future__ import annotations
 import sys
 import time
 
-from . import figures, kinds  # noqa: F401  (register their product kinds)
+from . import figures, kinds, stiffness  # noqa: F401  (register their product kinds)
 from .dynamics import kinds as dynamics_kinds  # noqa: F401
 from .products import REGISTRY, Context, Key, key
 
@@ -74,6 +74,8 @@ OUTPUTS = {
     "energy": _waves("energy"),
     "reflection": _reflections,
     "spacetime": _waves("spacetime"),
+    "stiffness_drop": lambda s, ctx: [key("stiffness_study", bc=p.bc, delta=d, m=m)
+                                      for p in s.problems for d in s.deltas for m in s.ms],
 } | {name: (lambda s, ctx, name=name: [key("figure", name=name)]) for name in figures.FIGURES}
 
 

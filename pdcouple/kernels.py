@@ -66,7 +66,7 @@ def _provision(directory: Path, inputs: tuple[str, str, int, str], patches: int 
 
 def kernel(method: str, bc: str, m: int, variant: str = "text", patches: int = 1) -> ModuleType:
     """The verified generated module for these inputs (module docstring); one per process and inputs.
-    ``patches`` = P ≥ 2 (extensions §3): the kernel of P patches, always from the cache."""
+    ``patches`` = P ≥ 2 (docs/discretization.md): the kernel of P patches, always from the cache."""
     if isinstance(m, bool) or not isinstance(m, int) or m < 1:
         raise InputError("m", f"m = δ/h must be an integer ≥ 1, got {m!r}")
     method, bc, variant, m = canonical_inputs(method, bc, m, variant)

@@ -59,8 +59,13 @@ def _solve(k, ctx, values):
 
 @register("v_max")
 def _v_max(k, ctx, values):
-    from pdcouple.symbolic.modeling_error import modeling_error
+    from pdcouple.symbolic.modeling_error import modeling_error, modeling_error_patches
     p = ctx.scene.problem(k["bc"], k["solution"])
+    if k["horizon"] == "pd":
+        return modeling_error_patches(p.length, (), k["delta"], p.solution, p.bc, "pd", p.E)
+    if len(p.patches) > 1:
+        return modeling_error_patches(p.length, [(q.a, q.b) for q in p.patches], k["delta"], p.solution, p.bc,
+                                      k["horizon"], p.E)
     return modeling_error(p.length, p.patch.a, p.patch.b, k["delta"], p.solution, p.bc, horizon=k["horizon"], E=p.E)
 
 

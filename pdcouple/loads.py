@@ -1,8 +1,8 @@
 """The data of a problem at the grid nodes: E, f_b, g, u(0), u(ℓ) and u, in the run's arithmetic.
 
 A manufactured solution u(x) is parsed and differentiated once (:func:`manufactured_solution`,
-cached; f_b = −(E u′)′ and g = E(ℓ) u′(ℓ), eqs. 1–3 and extensions §1, from
-:mod:`pdcouple.symbolic.manufactured`); a given load (extensions §2) is the body force f_b(x) with
+cached; f_b = −(E u′)′ and g = E(ℓ) u′(ℓ), eqs. 1–3 and docs/discretization.md, from
+:mod:`pdcouple.symbolic.manufactured`); a given load (docs/discretization.md) is the body force f_b(x) with
 the traction g, u(0) = 0 and u(ℓ) = 0, and no u (:func:`given_load`). Either is evaluated at the
 nodes x_k = k h in float64, exact rationals or mpmath (:func:`nodal_data`), with the nodal moduli
 E_k = E(x_k) when E varies (:func:`nodal_modulus`; in float64 also as double-doubles rounded from a
@@ -207,7 +207,7 @@ def _converter(options: SolverOptions):
 
 
 def _load(problem: Problem, h: Fraction, n: int, options: SolverOptions) -> NodalData:
-    """A given load: f_b at the nodes, g the traction (mixed), u(0) = u(ℓ) = 0 (extensions §2)."""
+    """A given load: f_b at the nodes, g the traction (mixed), u(0) = u(ℓ) = 0 (docs/discretization.md)."""
     load = given_load(problem.body_force, problem.length, options.arithmetic)
     g = problem.traction if problem.bc == "mixed" else Fraction(0)
     if options.arithmetic == "float64":

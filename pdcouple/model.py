@@ -4,17 +4,17 @@ Three small frozen, keyword-only dataclasses, built by every front end (CLI flag
 the Python API) from its own input and checked here, in one place each:
 
 * :class:`Problem` — the bar [0, ℓ], its modulus E (a positive rational, or an expression E(x)
-  positive and finite on the closed bar, extensions §1), the manufactured solution u(x) (f_b =
+  positive and finite on the closed bar, docs/discretization.md), the manufactured solution u(x) (f_b =
   −(E u′)′ and g = E(ℓ) u′(ℓ) follow, eqs. 1–3) or instead a given body force f_b(x) with the
-  traction g (mixed) and u(0) = 0, u(ℓ) = 0 (extensions §2; then no exact solution exists), the
+  traction g (mixed) and u(0) = 0, u(ℓ) = 0 (docs/discretization.md; then no exact solution exists), the
   boundary conditions (``mixed``: u(0) given and the
   traction at ℓ; ``dirichlet``: u(0) and u(ℓ) given) and the nonlocal patches (a, b) where
-  peridynamics is wanted: one patch as in the paper, or several (extensions §3), each coupled as
+  peridynamics is wanted: one patch as in the paper, or several (docs/discretization.md), each coupled as
   the single patch, by the kernel of P patches (``symbolic.layouts``, sizes (n1, nd1, ng1, …, n2)).
 * :class:`Discretization` — the method (FDM, MDCM, MSCM, VHCM), the MSCM variant (None for the
   other methods), the horizon δ, m = δ/h and the κ scaling of section 6.3.
 * :class:`SolverOptions` — float64, exact or mpmath arithmetic, the Δ method in float64, and the
-  reference Δ is measured against: the FDM solution (eq. 65) or the whole-bar PD one (extensions §6).
+  reference Δ is measured against: the FDM solution (eq. 65) or the whole-bar PD one (docs/discretization.md).
 
 Every value inside is exact (``fractions.Fraction``). Errors are
 :class:`~pdcouple.symbolic.errors.InputError` naming the *field* (``a``, ``delta``, ``method``, …);
@@ -67,7 +67,7 @@ class Problem:
 
     @property
     def given_load(self) -> bool:
-        """A body force is given (extensions §2): no exact solution to compare with."""
+        """A body force is given (docs/discretization.md): no exact solution to compare with."""
         return self.body_force is not None
 
     @property
@@ -249,7 +249,7 @@ def _named(p: Patch) -> str:
 
 
 def _patch_rules(problem: Problem, disc: Discretization) -> tuple[Patch, ...]:
-    """0 < a < b < ℓ and both overlaps in the bar (section 5.1); with several patches (extensions §3)
+    """0 < a < b < ℓ and both overlaps in the bar (section 5.1); with several patches (docs/discretization.md)
     a_1 < b_1 < a_2 < … and between two patches a_{i+1} − b_i ≥ 2δ + h: the finite-difference region
     holds both closed overlaps, disjoint, and finite-difference rows between them."""
     if not problem.patches:

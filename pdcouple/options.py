@@ -68,7 +68,7 @@ SOLVE_OPTIONS = (
     Option("--length", "length", "bar length ℓ (exact: 3, 7/2 or 3.5)", "3", lambda t: parse_positive(t, "length")),
     Option("--a", "a", "left interface a of the nonlocal patch", "1", lambda t: parse_rational(t, "a")),
     Option("--b", "b", "right interface b of the nonlocal patch", "2", lambda t: parse_rational(t, "b")),
-    Option("--patch", "patches", "a nonlocal patch A:B, e.g. 1/2:1; repeat for several (extensions §3), instead of "
+    Option("--patch", "patches", "a nonlocal patch A:B, e.g. 1/2:1; repeat for several (docs/discretization.md), instead of "
            "--a/--b", None, _patches, repeat=True),
     Option("--delta", "delta", "comma-separated horizons δ, e.g. 1/8,1/16", "1/8", _deltas),
     Option("--m", "m", "comma-separated ratios m = δ/h", "2", _ms),

@@ -2,7 +2,7 @@
 
 :func:`solve_reference` solves the reference of a problem on one grid: the FDM solution (shared by
 every method on that grid, whatever δ and m) or, with ``options.reference = "PD"``, the whole-bar
-peridynamic one of horizon δ = m h (extensions §4, §6; shared by the methods with the same h and m);
+peridynamic one of horizon δ = m h (docs/discretization.md; shared by the methods with the same h and m);
 :func:`run` solves the method's system and computes Δ = u_method − u_reference on the grid nodes,
 its signed maximum and max |u_method − u|, timing each stage. The cancellation-safe Δ below works
 against either reference: P copies the reference's grid values onto the method's copies.
@@ -113,7 +113,7 @@ class Reference:
 
 def reference_discretization(h: Fraction, options: SolverOptions, m: int = 1) -> Discretization:
     """The reference's discretization on the grid of spacing ``h``: FDM, or PD with m = δ/h (its horizon
-    is the method's δ = m h, extensions §4)."""
+    is the method's δ = m h, docs/discretization.md)."""
     if options.reference == "PD":
         return Discretization(method="PD", delta=h * m, m=m)
     return Discretization(method="FDM", delta=h, m=1)

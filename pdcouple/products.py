@@ -81,11 +81,15 @@ class Context:
                    m=m)
 
     def vmax_key(self, method, problem, delta) -> Key | None:
-        """The v_max product matching the method's horizon profile; None where no closed form exists (the
-        closed form of section 3.2 is that of one patch: none for several, extensions §3)."""
-        if method in ("FDM", "PD") or len(problem.patches) != 1 or not self.scene.polynomial(problem):
+        """The v_max product matching the method's horizon profile (one patch or several, docs/discretization.md;
+        ``pd`` for the whole-bar model of §4, against FDM only); None where no closed form exists."""
+        pd = method == "PD"
+        if method == "FDM" or pd and self.scene.options.reference == "PD" or not self.scene.polynomial(problem):
             return None
-        return key("v_max", bc=problem.bc, solution=problem.solution, delta=delta, horizon=horizon_of(method))
+        if not pd and not problem.patches:
+            return None
+        return key("v_max", bc=problem.bc, solution=problem.solution, delta=delta,
+                   horizon="pd" if pd else horizon_of(method))
 
     def system_key(self, method, bc, delta, m) -> Key:
         if method == "FDM":  # the FDM matrix depends on h only

@@ -24,6 +24,7 @@ from pdcouple.symbolic.numbers import fraction_str
 from .kinds import relative_error
 from .records import case_record, check_finite, fmt, markdown, validity_note
 from .scenes import load_scene
+from .stiffness import markdown_table as stiffness_table
 from .vocabulary import FIGURES
 
 
@@ -128,6 +129,8 @@ def markdown_sections(scene, results: dict) -> dict[str, str]:
         elif name == "generated_code":
             out[name] = "\n\n".join(f"#### {r['method']} {r['variant']} {r['bc']} m = {r['m']}\n\n```python\n"
                                     f"{r['source']}```" for r in records)
+        elif name == "stiffness_drop":
+            out[name] = stiffness_table(records)
         elif name in ("energy", "reflection"):
             out[name] = _wave_table(name, records)
         elif name in FIGURES or name == "spacetime":

@@ -11,7 +11,7 @@ checked with :func:`pdcouple.model.geometry` for every combination the scene ask
 5.1, eq. 30), so a scene that loads can run. The words are those of the CLI
 (:mod:`pdcouple.symbolic.vocabulary`): ``right`` is ``neumann`` (alias of ``mixed``) or
 ``dirichlet``; ``[methods] variant`` (alias ``mscm_variant``) is a variant, the rule ``paper`` or
-a table by m; ``use`` may include ``FDM``. ``[dynamics]`` (waves, extensions §5) is read by
+a table by m; ``use`` may include ``FDM``. ``[dynamics]`` (waves, docs/dynamics.md) is read by
 :mod:`pdcouple.dynamics.section`; a scene asking only for its outputs needs no ``[load]``.
 """
 from __future__ import annotations
@@ -26,6 +26,7 @@ from pdcouple.symbolic.errors import InputError
 from pdcouple.symbolic.numbers import fraction_str, parse_rational
 
 from . import model
+from . import stiffness
 from .dynamics import section as dyn_section
 from .vocabulary import FIELDS, OUTPUTS, field_of
 
@@ -49,6 +50,7 @@ SCHEMA = {
               "count": ("int", False), "use": ("method_list", False)},
     "conditioning": {"dense_max": ("int", False), "m": ("int_list", False)},
     "dynamics": {k: ("checked in pdcouple.dynamics.section", False) for k in dyn_section.KEYS},
+    "stiffness": {k: ("checked in pdcouple.stiffness", False) for k in stiffness.KEYS},
 }
 
 
@@ -205,7 +207,7 @@ def _check_keys(check: _Checker, data: dict) -> None:
 
 def _solutions(check: _Checker, load: dict, problems_bc: list[str], E, length: Fraction) -> list[tuple]:
     """(bc, problem fields) per boundary condition: a manufactured solution, or a given load
-    (extensions §2: f_b, the traction g for a Neumann end, default 0, and u(0) = u(ℓ) = 0)."""
+    (docs/discretization.md: f_b, the traction g for a Neumann end, default 0, and u(0) = u(ℓ) = 0)."""
     has_solution, has_force = "solution" in load, "body_force" in load
     if has_solution == has_force:
         check.fail("load", "solution", load.get("solution"), "or body_force: give exactly one of them")
@@ -260,7 +262,7 @@ def _solutions(check: _Checker, load: dict, problems_bc: list[str], E, length: F
 
 
 def _patches(check: _Checker, nonlocal_: dict, length: Fraction) -> tuple[model.Patch, ...]:
-    """[nonlocal] a and b (one patch) or patches = [["a1", "b1"], …] (extensions §3), not both."""
+    """[nonlocal] a and b (one patch) or patches = [["a1", "b1"], …] (docs/discretization.md), not both."""
     if "patches" in nonlocal_:
         if "a" in nonlocal_ or "b" in nonlocal_:
             check.fail("nonlocal", "patches", nonlocal_["patches"], "and a, b exclude each other: give one")
@@ -408,7 +410,7 @@ def load_scene(path: str | Path) -> Scene:
     study, kappa, cond = data.get("study", {}), data.get("kappa", {}), data.get("conditioning", {})
     fixed_m = check.integer("study", "fixed_m", study.get("fixed_m", ms[0]))
     fixed_delta = check.rational("study", "fixed_delta", study.get("fixed_delta", fraction_str(deltas[0])))
-    couplings = [u for u in use if u != "FDM"]
+    couplings = [u for u in use if u in words.COUPLINGS]
     studied = kappa.get("use", [u for u in couplings if u != "VHCM"] or couplings)
     kappa_methods = check.listed("kappa", "use", studied, lambda s, k, v: check.choice(s, k, v, words.COUPLINGS),
                                  strict="use" in kappa) if studied or "use" in kappa else []   # FDM only: none
@@ -426,4 +428,5 @@ def load_scene(path: str | Path) -> Scene:
                    f"must be one of [nonlocal] delta = {_show([fraction_str(d) for d in scene.deltas])}")
     _check_geometry(check, scene)
     dyn_section.check_scene(check, scene, scene.dynamics)
+    stiffness.parse_section(scene, data.get("stiffness", {}))
     return scene

@@ -20,12 +20,15 @@ TAYLOR_OPERATORS = ("pd", "pd-continuous", "sigma-plus", "sigma-minus", "sigma-m
 def add_vmax_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     parser.add_argument("--bc", default="mixed", help="mixed (u(0) given, traction at ℓ; alias neumann) or dirichlet (default mixed)")
     parser.add_argument("--horizon", default="constant",
-                        help="constant (MDCM, MSCM) or variable (eq. 26, VHCM) (default constant)")
+                        help="constant (MDCM, MSCM), variable (eq. 26, VHCM) or pd (the whole-bar PD model, "
+                             "delta_v = min(x, delta, length - x); no patch) (default constant)")
     parser.add_argument("--profile", default=None,
                         help="user piecewise-linear horizon 'x0:d0,x1:d1,...' from a to b (overrides --horizon; default none)")
     parser.add_argument("--length", required=True, help="bar length ℓ, exact (e.g. 7/2); required")
-    parser.add_argument("--a", required=True, help="left interface a, 0 < a < b; required")
-    parser.add_argument("--b", required=True, help="right interface b, a < b < ℓ; required")
+    parser.add_argument("--a", default=None, help="left interface a, 0 < a < b; one patch (or --patch) (default none)")
+    parser.add_argument("--b", default=None, help="right interface b, a < b < ℓ; one patch (or --patch) (default none)")
+    parser.add_argument("--patch", action="append", default=None,
+                        help="a patch 'a:b', repeatable for several (docs/discretization.md); excludes --a/--b (default none)")
     parser.add_argument("--delta", required=True, help="horizon, exact (1/10), or the symbol 'delta' for a closed form; required")
     parser.add_argument("--solution", required=True, help="polynomial manufactured solution u(x), e.g. 'x**4'; required")
     parser.add_argument("--E", default="1", help="modulus of elasticity (cancels in v) (default 1)")
@@ -52,12 +55,35 @@ def run_vmax(args: dict) -> dict:
     profile = _profile(args.get("profile"))
     if profile is None and horizon not in HORIZONS:
         raise InputError("--horizon", f"must be one of {', '.join(HORIZONS)}, got {horizon!r}")
-    for name in ("length", "a", "b", "delta", "solution"):
+    for name in ("length", "delta", "solution"):
         if args.get(name) is None:
             raise InputError(f"--{name}", "is required")
+    patches = _patches(args.get("patch"))
+    one = args.get("a") is not None or args.get("b") is not None
+    if patches is not None and one:
+        raise InputError("--patch", "excludes --a and --b: give one patch as --patch a:b or as --a, --b")
+    if patches is not None and profile is not None:
+        raise InputError("--profile", "is for one patch (--a, --b)")
+    if horizon == "pd" and (patches is not None or one):
+        raise InputError("--horizon", "pd is the whole-bar model: give no --a, --b or --patch")
+    if horizon != "pd" and patches is None:
+        for name in ("a", "b"):
+            if args.get(name) is None:
+                raise InputError(f"--{name}", "is required (or give --patch a:b, or --horizon pd)")
     from pdcouple.symbolic.vocabulary import bc
-    return vmax_report(args["length"], args["a"], args["b"], args["delta"], args["solution"],
-                       bc(args.get("bc") or "mixed"), profile or horizon, args.get("E") or "1")
+    return vmax_report(args["length"], args.get("a"), args.get("b"), args["delta"], args["solution"],
+                       bc(args.get("bc") or "mixed"), profile or horizon, args.get("E") or "1", patches)
+
+
+def _patches(items):
+    if not items:
+        return None
+    out = []
+    for item in items:
+        if item.count(":") != 1:
+            raise InputError("--patch", f"expected 'a:b', got {item!r}")
+        out.append(tuple(part.strip() for part in item.split(":")))
+    return out
 
 
 def add_taylor_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:

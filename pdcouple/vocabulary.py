@@ -13,7 +13,7 @@ from pdcouple.symbolic.errors import InputError
 
 FIGURES = ("fig3", "fig10", "fig11", "fig12", "fig13", "fig14", "fig15")
 TABLE_OUTPUTS = ("solution", "delta", "delta_max", "v_max", "relative_error", "condition_number",
-                 "delta_convergence", "m_convergence", "kappa_study", "generated_code")
+                 "delta_convergence", "m_convergence", "kappa_study", "generated_code", "stiffness_drop")
 DYNAMICS_OUTPUTS = ("energy", "reflection", "spacetime")      # waves (pdcouple.dynamics.section)
 OUTPUTS = TABLE_OUTPUTS + FIGURES + DYNAMICS_OUTPUTS
 

@@ -6,7 +6,7 @@ Stages, each with its input and output:
 2. describe    Layout                        → :class:`KernelSpec` (``kernel_spec``): exact coefficient table, the
                band widths, one diagonal slice per (row block, term, stencil offset) with all row/column
                positions as linear forms in the sizes (n1, nd, n2) (2P + 1 sizes for P ≥ 2 patches,
-               extensions §3: the module ``<key>_pP``, generated into the cache), the copy map, the size rules, and the
+               docs/discretization.md: the module ``<key>_pP``, generated into the cache), the copy map, the size rules, and the
                signature (``symbolic.provenance``: generator sources, version, canonical inputs)
 3. render      KernelSpec                    → module source text, stamped with its content hash (``render``)
 4. write       text                          → ``numeric/_generated/<key>.py`` for shipped kernels
@@ -108,7 +108,7 @@ def check_generation(method: str, m: int, argument: str = "--m") -> None:
 
 def is_shipped(method: str, m: int, patches: int = 1) -> bool:
     """Whether the kernel of (method, m) is committed under numeric/_generated (one patch only: the
-    kernels of several patches, extensions §3, are generated into the cache on demand)."""
+    kernels of several patches, docs/discretization.md, are generated into the cache on demand)."""
     return patches == 1 and (method == "FDM" or m in SHIPPED_M)
 
 

@@ -5,7 +5,7 @@ and one diagonal slice per (row block, term, stencil offset), with every row and
 a linear form in the sizes (n1, nd, n2) (2P + 1 sizes for P patches); a block whose diagonal offset is not constant is a bug
 of the layout and raises.
 
-The modulus E(x) enters through the nodal values E_k (extensions §1), never as a typed
+The modulus E(x) enters through the nodal values E_k (docs/discretization.md), never as a typed
 coefficient: a first-derivative term (stress, Neumann row) is E_k · D u at its row's node k
 (``modulus = "k"``); a second-derivative term (finite-difference and peridynamic rows) is a sum of
 bonds, the weight w_o of the bond k → k + o multiplied by the bond average (E_k + E_{k+o})/2, i.e.

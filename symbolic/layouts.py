@@ -4,7 +4,7 @@ A :class:`Layout` lists the copies of the displacement (blocks of unknowns on no
 row blocks of the linear system in the order the paper writes them (sections 5.2–5.4), so that the
 matrix is banded with a bandwidth of O(m). Nodes are written relative to four anchors: the ends
 0 and ℓ and the interfaces a and b (grid indices 0, n1, n1 + nd and n). Several patches
-(extensions §3) have the anchors 0, a1, b1, …, aP, bP, ℓ and 2P + 1 sizes (n1, nd1, ng1, …, ndP, n2):
+(docs/discretization.md) have the anchors 0, a1, b1, …, aP, bP, ℓ and 2P + 1 sizes (n1, nd1, ng1, …, ndP, n2):
 each patch is coupled exactly as the single one, to the finite-difference copy on its left (L, or
 the copy F_{i−1} between patches i − 1 and i) and on its right (F_i, or R). Everything else is derived
 from this data: the generated assembly code (``codegen``), the size rules that reject a bar too
@@ -248,7 +248,7 @@ def _table3_right(p: _Patch, m: int) -> tuple[RowBlock, ...]:
 @lru_cache(maxsize=1024)
 def build_layout(method: str, bc: str, m: int, variant: str = "text", patches: int = 1) -> Layout:
     """The layout and row blocks of ``method`` with m = δ/h, in the paper's row order; with
-    ``patches`` = P ≥ 2 (extensions §3), the rows of every patch in turn, each coupled as the single
+    ``patches`` = P ≥ 2 (docs/discretization.md), the rows of every patch in turn, each coupled as the single
     patch to the finite-difference copies on its two sides."""
     if method not in METHODS:
         raise InputError("method", f"unknown method {method!r}; choose from {', '.join(METHODS)}")
@@ -289,7 +289,7 @@ def _pd_copy(p: _Patch, overlap: int) -> Copy:
 
 
 def _several(method: str, bc: str, m: int, variant: str, patches: int) -> Layout:
-    """P ≥ 2 patches (extensions §3): copies L, P1, F1, P2, …, PP, R in the order of the bar; rows:
+    """P ≥ 2 patches (docs/discretization.md): copies L, P1, F1, P2, …, PP, R in the order of the bar; rows:
     the Dirichlet row at 0, finite differences in L, then for every patch its coupling rows followed
     by the finite differences of the copy on its right, and the boundary row at ℓ."""
     overlap = 0 if method == "VHCM" else m
@@ -353,7 +353,7 @@ def _middle(p: _Patch, method: str, variant: str, m: int) -> tuple[RowBlock, ...
 
 
 def _pd_layout(bc: str, m: int) -> Layout:
-    """PD on the whole bar (extensions §4): the FDM's boundary rows at 0 and ℓ, and at node k = 1..n−1
+    """PD on the whole bar (docs/discretization.md): the FDM's boundary rows at 0 and ℓ, and at node k = 1..n−1
     the trapezoid stencil of horizon q_k h, q_k = min(k, n − k, m), as VHCM's node stencils."""
     family = tuple(pd_trapezoid(q) for q in range(1, m + 1))
     copies = (Copy("G", Node("0"), Node("l"), "peridynamic displacement on [0, ℓ]"),)

@@ -1,7 +1,7 @@
 """Manufactured solutions and given loads, with a modulus E that may vary along the bar.
 
 From u(x) derive f_b = −(E u′)′ (eq. 1; −E u″ for constant E) and g = E(ℓ) u′(ℓ) (eq. 3) exactly
-(extensions §1); the Dirichlet data u(0) and u(ℓ) are taken from u. A given load (extensions §2)
+(docs/discretization.md); the Dirichlet data u(0) and u(ℓ) are taken from u. A given load (docs/discretization.md)
 is f_b(x) itself, with no solution. :func:`modulus` parses E(x) and checks it positive and finite
 on the closed bar. :class:`Manufactured` and :class:`Load` hand the numeric layer plain callables:
 numpy (float64), mpmath (any precision, irrational constants such as √3 evaluated at that
@@ -101,7 +101,7 @@ class Manufactured(_Evaluators):
 
     @cached_property
     def fb(self) -> sp.Expr:
-        """Body force f_b = −(E u′)′ (eq. 1, extensions §1): −E u″ for constant E."""
+        """Body force f_b = −(E u′)′ (eq. 1, docs/discretization.md): −E u″ for constant E."""
         if self.constant_modulus:
             if self._poly is not None:
                 return (-self.E * self._poly.diff((x, 2))).as_expr()
@@ -130,7 +130,7 @@ class Manufactured(_Evaluators):
 
 @dataclass(frozen=True)
 class Load(_Evaluators):
-    """A given body force f_b(x) (extensions §2): no solution, u(0) = 0 and, for Dirichlet, u(ℓ) = 0."""
+    """A given body force f_b(x) (docs/discretization.md): no solution, u(0) = 0 and, for Dirichlet, u(ℓ) = 0."""
 
     text: str
     fb: sp.Expr

@@ -11,7 +11,9 @@ problem of eq. (16) with all terms of the expansion:
 E cancels. The horizon profile is constant δ (MDCM, MSCM), eq. (26) (VHCM) or any piecewise-linear
 profile, so v is piecewise polynomial; it is integrated exactly (:func:`solve_two_point`) and its
 extrema are exact rationals or algebraic numbers, or closed forms in the symbol δ. Main entry
-points: :func:`modeling_error` and, for the CLI, :func:`vmax_report`. :func:`discrete_prediction`
+points: :func:`modeling_error` and, for the CLI, :func:`vmax_report`. Several patches (a_i, b_i)
+(docs/discretization.md) add their sources, zero in between; the whole-bar model PD (docs/discretization.md) has the
+source on all of [0, ℓ] with δ_v(x) = min(x, δ, ℓ - x) (``horizon='pd'``). :func:`discrete_prediction`
 replaces c_k δ_v^(2k-2) by the PD stencil's modified equation minus the FD reference's
 : what Δ_max of a discrete scheme tends to at fixed m.
 """
@@ -32,7 +34,7 @@ from .extrema import Extremum, at_delta, best, sign_of, symbolic_best
 
 _t = sp.Symbol("t", real=True)
 _dv = sp.Symbol("delta_v", nonnegative=True)
-HORIZONS = ("constant", "variable")
+HORIZONS = ("constant", "variable", "pd")
 
 
 def relative_error(delta_max, v_max) -> float | None:
@@ -160,6 +162,7 @@ class ModelingError:
     minimum: Extremum
     valid_for: str
     probes: tuple = ()
+    patches: tuple = ()      # the (a_i, b_i); () for the whole-bar PD model
 
     v_max = property(lambda self: self.maximum.value)
     x_max = property(lambda self: self.maximum.x)
@@ -201,8 +204,15 @@ def _geometry(length, a, b, delta_value, bc, E):
     length, a, b = _rational(length, "--length"), _rational(a, "--a"), _rational(b, "--b")
     for ok, argument, rule in ((0 < a, "--a", f"must satisfy 0 < a, got {a}"),
                                (a < b, "--a", f"must satisfy a < b, got a = {a}, b = {b}"),
-                               (b < length, "--b", f"must satisfy b < length, got b = {b}, length = {length}"),
-                               (bc in BCS, "--bc", f"must be one of {', '.join(BCS)}, got {bc!r}"),
+                               (b < length, "--b", f"must satisfy b < length, got b = {b}, length = {length}")):
+        if not ok:
+            raise InputError(argument, rule)
+    return length, a, b, _delta_of(delta_value, bc, E)
+
+
+def _delta_of(delta_value, bc, E):
+    """δ (a positive rational or the symbol), after checking the boundary condition and E."""
+    for ok, argument, rule in ((bc in BCS, "--bc", f"must be one of {', '.join(BCS)}, got {bc!r}"),
                                (_rational(E, "--E") > 0, "--E", f"must be positive, got {E}")):
         if not ok:
             raise InputError(argument, rule)
@@ -212,17 +222,22 @@ def _geometry(length, a, b, delta_value, bc, E):
         d = _rational(delta_value, "--delta")
         if d <= 0:
             raise InputError("--delta", f"must be positive, got {d}")
-    return length, a, b, d
+    return d
 
 
 def modeling_error(length, a, b, delta_value, solution, bc: str = "mixed", horizon="constant",
-                   E=1, coefficient=None, name: str | None = None) -> ModelingError:
+                   E=1, coefficient=None, name: str | None = None, patches=None) -> ModelingError:
     """v(x), v_max, x_max, v_min ... for the bar [0, ℓ] (eqs. 16-21, 70, 73-75 generalized).
 
     ``delta_value`` is an exact number or the symbol δ (closed form, assuming δ ≤ min(a, ℓ - b)
     for a constant horizon, 2δ ≤ b - a for eq. 26); ``horizon`` is 'constant', 'variable' or a
-    list of (x, δ_v) pairs; E is checked but cancels.
+    list of (x, δ_v) pairs; E is checked but cancels. ``patches`` (a and b then None) or
+    ``horizon='pd'`` go to :func:`modeling_error_patches`.
     """
+    if patches is not None or horizon == "pd":
+        if a is not None or b is not None:
+            raise InputError("--patch", "give the patches (or the PD model) or a and b, not both")
+        return modeling_error_patches(length, patches or (), delta_value, solution, bc, horizon, E, coefficient)
     length, a, b, d = _geometry(length, a, b, delta_value, bc, E)
     u = parse_solution(solution)
     if horizon == "constant":
@@ -243,12 +258,17 @@ def modeling_error(length, a, b, delta_value, solution, bc: str = "mixed", horiz
         if d == delta:
             raise InputError("--delta", "a user profile needs numeric node values")
         profile, valid = profile_from_points(horizon, a, b, length), "exact"
-    source = pd_source(u, profile, coefficient)
+    cap = sp.Min(a, length - b) if horizon == "constant" else (b - a) / 2
+    return _solved(length, a, b, d, bc, name or profile.name, u, pd_source(u, profile, coefficient), valid, cap,
+                   ((a, b),))
+
+
+def _solved(length, a, b, d, bc, name, u, source, valid, cap, patches=()) -> ModelingError:
+    """v from the source pieces, and its extrema (in closed form for the symbol δ ≤ ``cap``)."""
     pieces = tuple(p for p in solve_two_point(source, length, bc) if p[0] != p[1])
     v = sp.Piecewise(*[(piece, x <= hi) for lo, hi, piece in pieces])
     probes = ()
     if d == delta:
-        cap = sp.Min(a, length - b) if horizon == "constant" else (b - a) / 2
         probes = (cap / 8, cap / 1024)
         maximum, minimum = symbolic_best(pieces, 1, probes[1]), symbolic_best(pieces, -1, probes[1])
         check = at_delta(pieces, probes[0])
@@ -258,8 +278,53 @@ def modeling_error(length, a, b, delta_value, solution, bc: str = "mixed", horiz
                   f"{'confirmed' if agree else 'NOT the extremum'} at delta = {probes[0]}")
     else:
         (maximum, _), (minimum, _) = best(pieces, 1), best(pieces, -1)
-    return ModelingError(length, a, b, d, bc, name or profile.name, u, source, pieces, v, maximum, minimum,
-                         valid, probes)
+    return ModelingError(length, a, b, d, bc, name, u, source, pieces, v, maximum, minimum, valid, probes,
+                         patches)
+
+
+def modeling_error_patches(length, patches, delta_value, solution, bc: str = "mixed", horizon="constant",
+                           E=1, coefficient=None) -> ModelingError:
+    """v(x) for several patches (a_i, b_i) (docs/discretization.md), or for the whole-bar PD model (§4).
+
+    ``horizon`` 'constant' or 'variable' gives each patch its profile (δ, or eq. 26 on (a_i, b_i)); the
+    source is the sum of the patches' sources, zero between them. ``horizon='pd'`` takes no patches:
+    the source lies on [0, ℓ] with δ_v = min(x, δ, ℓ - x) (node horizon min(k, n - k, m) h).
+    """
+    if horizon not in HORIZONS:
+        raise InputError("--horizon", f"must be one of {', '.join(HORIZONS)}, got {horizon!r}")
+    length = _rational(length, "--length")
+    if horizon == "pd":
+        if patches:
+            raise InputError("--patch", "the PD model covers the whole bar: give no patch")
+        d, u = _delta_of(delta_value, bc, E), parse_solution(solution)
+        if length <= 0 or d != delta and 2 * d > length:
+            raise InputError("--delta", f"the PD model needs 0 < 2 delta <= length = {length}, got {d}")
+        profile = HorizonProfile("pd", ((0 * length, 0 * d), (d, d), (length - d, d), (length, 0 * d)))
+        valid = f"delta <= {length / 2}" if d == delta else "exact"
+        return _solved(length, sp.Integer(0), length, d, bc, "pd", u, pd_source(u, profile, coefficient),
+                       valid, length / 2)
+    if not patches:
+        raise InputError("--patch", "give at least one patch a:b")
+    spans = []
+    for item in patches:
+        if isinstance(item, (str, bytes)) or len(item) != 2:
+            raise InputError("--patch", f"each patch is a pair (a, b), got {item!r}")
+        length, a, b, d = _geometry(length, item[0], item[1], delta_value, bc, E)
+        if spans and a <= spans[-1][1]:
+            raise InputError("--patch", f"patches must be ordered and apart: ({a}, {b}) starts by {spans[-1][1]}")
+        spans.append((a, b))
+    first, last = spans[0][0], spans[-1][1]
+    if horizon == "constant" and d != delta and (d > first or d > length - last):
+        raise InputError("--delta", f"the overlaps must lie in [0, ℓ]: need δ ≤ {min(first, length - last)}, got {d}")
+    u, source = parse_solution(solution), []
+    for i, (a, b) in enumerate(spans):
+        profile = constant_profile(a, b, d) if horizon == "constant" else variable_profile(a, b, d)
+        if i:
+            source.append((spans[i - 1][1], a, sp.Integer(0)))
+        source.extend(pd_source(u, profile, coefficient))
+    cap = sp.Min(first, length - last) if horizon == "constant" else sp.Min(*[(b - a) / 2 for a, b in spans])
+    valid = f"delta <= {cap}" if d == delta else "exact"
+    return _solved(length, first, last, d, bc, horizon, u, tuple(source), valid, cap, tuple(spans))
 
 
 def discrete_prediction(length, a, b, delta_value, m: int, solution, bc: str = "mixed",
@@ -316,9 +381,10 @@ def _set_floats(where: sp.Set):
     return out
 
 
-def vmax_report(length, a, b, delta_value, solution, bc: str = "mixed", horizon="constant", E=1) -> dict:
-    """The JSON object of ``pdcouple vmax`` (exact strings and floats)."""
-    me = modeling_error(length, a, b, delta_value, solution, bc, horizon, E)
+def vmax_report(length, a, b, delta_value, solution, bc: str = "mixed", horizon="constant", E=1,
+                patches=None) -> dict:
+    """The ``pdcouple vmax`` JSON (exact strings, floats); a, b: outer ends of the patches, 0 and ℓ for PD."""
+    me = modeling_error(length, a, b, delta_value, solution, bc, horizon, E, patches=patches)
     ext = me.extreme
     report = {"bc": me.bc, "horizon": me.horizon, "length": exact_str(me.length), "a": exact_str(me.a),
               "b": exact_str(me.b), "delta": exact_str(me.delta), "E": exact_str(_rational(E, "--E")),
@@ -330,4 +396,6 @@ def vmax_report(length, a, b, delta_value, solution, bc: str = "mixed", horizon=
     report["v"] = sp.sstr(me.v)
     report["source"] = sp.sstr(sp.Piecewise((0, x < me.a), *[(s, x <= hi) for lo, hi, s in me.source], (0, True)))
     report["valid_for"] = me.valid_for
+    if len(me.patches) > 1:
+        report["patches"] = [[exact_str(pa), exact_str(pb)] for pa, pb in me.patches]
     return report

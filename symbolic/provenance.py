@@ -77,7 +77,7 @@ def canonical_inputs(method: str, bc: str, m: int, variant: str = "text") -> tup
 
 
 def inputs_line(method: str, bc: str, m: int, variant: str = "text", patches: int = 1) -> str:
-    """The inputs as one line; ``patches=P`` only when there are several patches (extensions §3)."""
+    """The inputs as one line; ``patches=P`` only when there are several patches (docs/discretization.md)."""
     method, bc, variant, m = canonical_inputs(method, bc, m, variant)
     return f"method={method} bc={bc} variant={variant} m={m}" + (f" patches={patches}" if patches != 1 else "")
 

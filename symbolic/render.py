@@ -71,7 +71,7 @@ def _header(spec: KernelSpec, cached: bool) -> str:
         lines += ["Unknowns, in order (eqs. 32, 49): grid node k = first + local index, sizes n1 = a/h, nd = (b - a)/h,",
                   "n2 = (ℓ - b)/h, n = n1 + nd + n2, K = κδ²/2 (= E for κ = 2E/δ², eq. 9):"]
     else:
-        lines += ["Unknowns, in order (eqs. 32, 49; extensions §3): grid node k = first + local index, sizes n1 = a1/h,",
+        lines += ["Unknowns, in order (eqs. 32, 49; docs/discretization.md): grid node k = first + local index, sizes n1 = a1/h,",
                   "nd_i = (b_i - a_i)/h, ng_i = (a_{i+1} - b_i)/h, n2 = (ℓ - bP)/h, n their sum, K = κδ²/2 (= E for",
                   "κ = 2E/δ², eq. 9):"]
     for name, _, first, size in spec.copy_starts:
@@ -89,7 +89,7 @@ def _header(spec: KernelSpec, cached: bool) -> str:
                     seen.add(s.name)
                     lines.append(f"  {s}")
     lines += ["",
-              "E(x) enters as the nodal moduli E_k (extensions §1): a first-derivative term is E_k · D u, a second-",
+              "E(x) enters as the nodal moduli E_k (docs/discretization.md): a first-derivative term is E_k · D u, a second-",
               "derivative term a sum of bonds w_o (E_k + E_{k+o})/2 (E_{k±½} in finite-difference rows, the bond",
               "stiffness (E_k + E_l)/δ_k² in peridynamic ones); for a constant E, values(..., E=E) with E_k = 1.",
               "",

@@ -2,7 +2,7 @@
 
 A node of a :class:`~symbolic.layouts.Layout` is an anchor plus an offset; the anchors 0, a, b, ℓ
 (grid indices 0, n1, n1 + nd, n) of one patch, or 0, a1, b1, …, aP, bP, ℓ of P patches with the
-2P + 1 sizes (n1, nd1, ng1, …, ndP, n2) (extensions §3), make every node index a linear form in the
+2P + 1 sizes (n1, nd1, ng1, …, ndP, n2) (docs/discretization.md), make every node index a linear form in the
 sizes (:func:`anchor_vector`). :func:`size_rules` derives from a layout the inequalities c · sizes ≥
 bound under which every row's stencil stays inside its copy (and, between two patches, the gap rule
 a_{i+1} − b_i ≥ 2δ + h); :func:`check_sizes` raises the first one broken; :func:`dof_count` and
@@ -92,7 +92,7 @@ def _in_delta(k: int, m: int) -> str:
 
 def size_rules(layout) -> tuple[SizeRule, ...]:
     """Every term of every non-empty row block must stay inside its copy, and b − a ≥ h; with P ≥ 2
-    patches (extensions §3), also a_{i+1} − b_i ≥ 2δ + h: the finite-difference copy between two
+    patches (docs/discretization.md), also a_{i+1} − b_i ≥ 2δ + h: the finite-difference copy between two
     patches holds both closed overlaps [b_i, b_i + δ] and [a_{i+1} − δ, a_{i+1}], disjoint, and
     finite-difference rows between them."""
     copies = {c.name: c for c in layout.copies}

@@ -18,7 +18,7 @@ from __future__ import annotations
 from .errors import InputError
 
 COUPLINGS = ("MDCM", "MSCM", "VHCM")
-# PD: peridynamics on the whole bar (extensions §4), the fine model a coupling approximates.
+# PD: peridynamics on the whole bar (docs/discretization.md), the fine model a coupling approximates.
 NONLOCAL = ("PD",)
 METHODS = ("FDM",) + COUPLINGS + NONLOCAL
 # Methods on one copy of the whole bar, without a patch: sizes (n, 0, 0).
@@ -64,7 +64,7 @@ def variant(value) -> str:
 
 
 def reference(value) -> str:
-    """The model Δ is measured against: ``FDM`` (eq. 65) or ``PD`` (extensions §6)."""
+    """The model Δ is measured against: ``FDM`` (eq. 65) or ``PD`` (docs/discretization.md)."""
     return choose(value, REFERENCES, "reference")
 
 
@@ -106,5 +106,6 @@ def arithmetic_name(name: str, dps: int) -> str:
 
 
 def horizon_of(method_name: str) -> str:
-    """The horizon profile of a coupling's modeling error: ``variable`` (eq. 26) for VHCM, else ``constant``."""
-    return "variable" if method_name == "VHCM" else "constant"
+    """The horizon profile of a method's modeling error: ``variable`` (eq. 26) for VHCM, ``pd`` (min(x, δ, ℓ − x)
+    on the whole bar) for PD, else ``constant``."""
+    return {"VHCM": "variable", "PD": "pd"}.get(method_name, "constant")

@@ -22,6 +22,7 @@ SCRIPTS = {
     "bench_exact_cost.py": ("exact_cost_quick", "| backend"),
     "bench_memory.py": ("memory_quick", "| method"),
     "bench_dynamics.py": ("dynamics_quick", "step / matvec"),
+    "bench_real_bars.py": ("real_bars_quick", "| case"),
 }
 
 

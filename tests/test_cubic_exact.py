@@ -58,7 +58,7 @@ def test_overlaps_touching_the_ends_exact(method, variant, bc, m):
 @pytest.mark.parametrize("bc", ["mixed", "dirichlet"])
 @pytest.mark.parametrize("m", range(1, 9))
 def test_pd_whole_bar_cubics_exact(bc, m):
-    """PD on the whole bar (extensions §4): every node stencil has degree of precision three and the
+    """PD on the whole bar (docs/discretization.md): every node stencil has degree of precision three and the
     boundary rows are the FDM's, so a cubic is reproduced at every node."""
     _assert_reproduced(paper_case("PD", bc, Fraction(1, 4), m, solution=CUBICS[bc], arithmetic="exact"))
 

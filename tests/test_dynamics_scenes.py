@@ -1,4 +1,4 @@
-"""Scenes with a [dynamics] section: the outputs energy, reflection and spacetime (extensions §5)."""
+"""Scenes with a [dynamics] section: the outputs energy, reflection and spacetime (docs/dynamics.md)."""
 from __future__ import annotations
 
 import contextlib

@@ -1,4 +1,4 @@
-"""Given loads (extensions §2): ``--load f_b`` with ``--traction g`` (mixed) instead of ``--solution``.
+"""Given loads (docs/discretization.md): ``--load f_b`` with ``--traction g`` (mixed) instead of ``--solution``.
 
 u(0) = 0 and, for the Dirichlet problem, u(ℓ) = 0; no exact solution exists, so every output that
 needs one is null, and Δ is a difference of discrete solutions. With the data of a manufactured
@@ -73,7 +73,7 @@ def test_contract_command_with_variable_modulus_and_load(arithmetic, reference, 
     position = {"PD": 3, "FDM": 4}
     own = records[position[reference]]
     assert own["max_abs_delta"] < 1e-20
-    # away from the dip of E the load is constant: local and nonlocal rows agree there (extensions §6),
+    # away from the dip of E the load is constant: local and nonlocal rows agree there (docs/discretization.md),
     # so the couplings (PD on the dip) follow PD, and FDM differs from PD by the dip's modeling error
     other = records[position["FDM" if reference == "PD" else "PD"]]
     assert other["max_abs_delta"] > 1e-3

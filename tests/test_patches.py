@@ -1,4 +1,4 @@
-"""Several nonlocal patches (extensions §3): the kernels of P patches reproduce cubics exactly, the
+"""Several nonlocal patches (docs/discretization.md): the kernels of P patches reproduce cubics exactly, the
 stable Δ agrees with a 40-digit solve, the size rules between patches refuse with both patches
 named, and every front end (API, CLI, scene) takes the patches."""
 from __future__ import annotations
@@ -138,7 +138,7 @@ def test_records_and_cli(tmp_path):
     assert [r["method"] for r in records] == ["MDCM", "VHCM"]
     for r in records:
         assert r["patches"] == [["1/2", "1"], ["2", "5/2"]] and (r["a"], r["b"]) == ("1/2", "1")
-        assert r["v_max"] is None and r["relative_error"] is None   # the closed form v(x) is one patch's
+        assert r["v_max"] is not None and r["relative_error"] is not None
     bad = subprocess.run(cmd[:6] + ["--patch=5/4:5/2", "--delta=1/8"], capture_output=True, text=True)
     assert bad.returncode == 2
     assert bad.stderr.strip() == ("pdcouple: error: --patch: patches [1/2, 1] and [5/4, 5/2]: the finite-difference "

@@ -1,6 +1,6 @@
 """The choice of reference: Δ = u_method − u_reference against the FDM or the whole-bar PD solution.
 
-Against the PD reference of the same δ and m (extensions §4, §6), PD itself has Δ = 0; every Δ is
+Against the PD reference of the same δ and m (docs/discretization.md), PD itself has Δ = 0; every Δ is
 the difference of the two Δ against FDM (Δ_PD-ref = Δ_FDM-ref − (u_PD − u_FDM), node by node);
 and the cancellation-safe float64 Δ (the copy map P projects the PD reference's grid values onto the
 method's copies) agrees with an mpmath solve to far below a naive subtraction's error.

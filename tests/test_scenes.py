@@ -71,7 +71,7 @@ def test_scene_use_must_be_a_list(tmp_path):
     ("neumann", "x**4", "-12*x**2", "108"),
     ("dirichlet", "16/81*x**2*(3-x)**2", "-16/81*(12*x**2 - 36*x + 18)", None)])
 def test_body_force_is_a_given_load(tmp_path, right, solution, force, traction):
-    """A body force is a given load (extensions §2), not integrated into a solution: with the data of a
+    """A body force is a given load (docs/discretization.md), not integrated into a solution: with the data of a
     manufactured solution (u(0) = 0, and g = u′(ℓ) or u(ℓ) = 0) the discrete systems are the same, so
     Δ is the same, and the errors against a solution are null."""
     base = scene_text(nonlocal__m="2", methods__use='["MDCM", "VHCM"]', output__want='["delta_max"]',

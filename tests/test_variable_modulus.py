@@ -1,4 +1,4 @@
-"""A modulus E(x) that varies along the bar (extensions §1).
+"""A modulus E(x) that varies along the bar (docs/discretization.md).
 
 Finite-difference rows with the midpoint averages E_{k±½} = (E_k + E_{k±1})/2, peridynamic rows with
 the bond stiffness κ_{k,l} = (E_k + E_l)/δ_k², stress rows E_k · D u; manufactured solutions get

@@ -1,4 +1,4 @@
-"""Dynamics of the coupled bar (extensions §5): dispersion, reflection at a patch, explicit simulation.
+"""Dynamics of the coupled bar (docs/dynamics.md): dispersion, reflection at a patch, explicit simulation.
 
 ``reflection`` solves the frequency-domain scattering problem exactly; ``simulate`` integrates
 ρ ü = F − K u with central differences, the constraint rows eliminated; ``cli`` holds the

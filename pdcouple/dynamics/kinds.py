@@ -1,4 +1,4 @@
-"""Product kinds of the scene outputs ``energy``, ``reflection`` and ``spacetime`` (extensions §5).
+"""Product kinds of the scene outputs ``energy``, ``reflection`` and ``spacetime`` (docs/dynamics.md).
 
 ==================  ==============================  ==============================================
 kind                parameters                      needs

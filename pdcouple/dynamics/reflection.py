@@ -1,6 +1,6 @@
 """Reflection and transmission of a lattice wave at a nonlocal patch, from the discrete equations.
 
-The frequency-domain problem of extensions §5: an infinite bar x_k = k h, E and ρ constant, one
+The frequency-domain problem of docs/dynamics.md: an infinite bar x_k = k h, E and ρ constant, one
 patch [0, W] (W = n_W h) coupled by the method's rows, finite differences elsewhere. A field
 U_k e^{−iωt} satisfies the constraint rows, and (K U)_i − ρω² U_own(i) = 0 on the inertial rows
 (:mod:`pdcouple.dynamics.structure`), with ρω²h² = 2E(1 − cos θ) (the FD lattice's dispersion).

@@ -1,13 +1,13 @@
 """Which rows of a static system are equations of motion, and which unknown each one moves.
 
-Dynamics (docs/dynamics.md, extensions §5) reads the static system K U = F of a method as
+Dynamics (docs/dynamics.md) reads the static system K U = F of a method as
 ρ ü = F − K u on its *inertial* rows — every finite-difference interior row and every
 peridynamic row, each for its own unknown (the node it is written at, in the copy it belongs to)
 — while all other rows (boundary, displacement copy, stress matching) are constraints that hold
 at every instant. The layouts of :mod:`pdcouple.symbolic.layouts` say this as data: a row block
 with right-hand side ``fb`` is an equation of motion, its one term names the copy, and the
 kernel's copy map gives each unknown's node. :func:`structure` turns that into index arrays;
-:func:`fully_nonlocal` builds the static system of the fully nonlocal model "PD" (extensions §4,
+:func:`fully_nonlocal` builds the static system of the fully nonlocal model "PD" (docs/discretization.md,
 node horizon q_k = min(k, n − k, m)) from the exact trapezoid stencils, with the same structure.
 
 Main entry points: :func:`coupled_system`, :func:`fully_nonlocal`, :class:`Structure`.
@@ -131,7 +131,7 @@ def _dense_object(system) -> np.ndarray:
 
 
 def fully_nonlocal(m: int, n: int, h: Fraction, E: Fraction = Fraction(1), bc: str = "dirichlet") -> StaticSystem:
-    """The model "PD" (extensions §4): a PD row at k = 1..n−1 with q_k = min(k, n − k, m), κ = 2E/(q_k h)²,
+    """The model "PD" (docs/discretization.md): a PD row at k = 1..n−1 with q_k = min(k, n − k, m), κ = 2E/(q_k h)²,
     and the FDM's boundary rows at 0 and n (Dirichlet; Dirichlet or the Neumann row of eq. 39 at ℓ)."""
     from pdcouple.symbolic.stencils import one_sided_first, pd_trapezoid
     rows, cols, vals = [0], [0], [1.0]
