@@ -16,23 +16,23 @@ a table by m; ``use`` may include ``FDM``. ``[dynamics]`` (waves, docs/dynamics.
 """
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from pathlib import Path
 
 from pdcouple.symbolic import vocabulary as words
 from pdcouple.symbolic.errors import InputError
-from pdcouple.symbolic.numbers import fraction_str, parse_rational
+from pdcouple.symbolic.numbers import fraction_str
 
 from . import model
 from . import stiffness
+from .scene_reading import Checker, read, show
 from .dynamics import section as dyn_section
 from .vocabulary import FIELDS, OUTPUTS, field_of
 
 BC_NAMES = dict(words.BC_ALIASES)
 
-# section → key → (kind, required); kinds are checked by _value below.
+# section → key → (kind, required): the key names and which are required (_check_keys); values are checked where they are read.
 SCHEMA = {
     "": {"title": ("str", False)},
     "bar": {"length": ("rational", True), "E": ("str", False)},
@@ -116,76 +116,7 @@ class Scene:
         return manufactured_solution(problem.solution, problem.E).has_modeling_error
 
 
-def _show(value) -> str:
-    if isinstance(value, list):
-        return "[" + ", ".join(_show(v) for v in value) + "]"
-    if isinstance(value, dict):
-        return "{" + ", ".join(f"{k} = {_show(v)}" for k, v in value.items()) + "}"
-    if isinstance(value, bool):
-        return str(value).lower()
-    return str(value)
-
-
-class _Checker:
-    """Turns rule violations into InputError('FILE', '[section] key = value RULE')."""
-
-    def __init__(self, path: str):
-        self.name = Path(path).name
-
-    def fail(self, section: str, key: str, value, rule: str):
-        where = f"[{section}] " if section else ""
-        shown = f" = {_show(value)}" if value is not None else ""
-        raise InputError(self.name, f"{where}{key}{shown} {rule}")
-
-    def rational(self, section, key, value) -> Fraction:
-        if isinstance(value, float):
-            self.fail(section, key, value, "must be an exact rational written as a string, e.g. \"1/8\" "
-                                           "(TOML floats are rejected: they are binary approximations)")
-        if not isinstance(value, (str, int)) or isinstance(value, bool):
-            self.fail(section, key, value, "must be a rational number such as \"1/8\" or an integer")
-        try:
-            return parse_rational(value, key)
-        except InputError as exc:
-            self.fail(section, key, value, exc.rule)
-
-    def integer(self, section, key, value) -> int:
-        if not isinstance(value, int) or isinstance(value, bool):
-            self.fail(section, key, value, "must be a TOML integer such as 2")
-        if not 1 <= value <= 4096:
-            self.fail(section, key, value, "must be an integer in [1, 4096]")
-        return value
-
-    def listed(self, section, key, value, item, strict: bool = False):
-        if strict and not isinstance(value, list):
-            self.fail(section, key, value, f"must be a list, e.g. {key} = [{_show(value)!r}]".replace("'", '"'))
-        items = value if isinstance(value, list) else [value]
-        if not items:
-            self.fail(section, key, value, "needs at least one value")
-        return [item(section, key, v) for v in items]
-
-    def choice(self, section, key, value, allowed) -> str:
-        if not isinstance(value, str) or value not in allowed:
-            self.fail(section, key, value, f"must be one of {', '.join(allowed)}")
-        return value
-
-
-def _read(path: str) -> dict:
-    name = Path(path).name
-    try:
-        text = Path(path).read_bytes().decode("utf-8")
-    except OSError as exc:
-        raise InputError(name, f"cannot read the scene file: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise InputError(name, "the scene file must be UTF-8 text") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(name, f"is not valid TOML: {exc}") from None
-    except RecursionError:
-        raise InputError(name, "is nested too deeply to be a scene file (arrays or tables within each other)") from None
-
-
-def _check_keys(check: _Checker, data: dict) -> None:
+def _check_keys(check: Checker, data: dict) -> None:
     for top, value in data.items():
         if isinstance(value, dict):
             if top not in SCHEMA or not top:
@@ -205,7 +136,7 @@ def _check_keys(check: _Checker, data: dict) -> None:
                 check.fail(section, key, None, f"is required in [{section}]")
 
 
-def _solutions(check: _Checker, load: dict, problems_bc: list[str], E, length: Fraction) -> list[tuple]:
+def _solutions(check: Checker, load: dict, problems_bc: list[str], E, length: Fraction) -> list[tuple]:
     """(bc, problem fields) per boundary condition: a manufactured solution, or a given load
     (docs/discretization.md: f_b, the traction g for a Neumann end, default 0, and u(0) = u(ℓ) = 0)."""
     has_solution, has_force = "solution" in load, "body_force" in load
@@ -261,7 +192,7 @@ def _solutions(check: _Checker, load: dict, problems_bc: list[str], E, length: F
             for bc in problems_bc]
 
 
-def _patches(check: _Checker, nonlocal_: dict, length: Fraction) -> tuple[model.Patch, ...]:
+def _patches(check: Checker, nonlocal_: dict, length: Fraction) -> tuple[model.Patch, ...]:
     """[nonlocal] a and b (one patch) or patches = [["a1", "b1"], …] (docs/discretization.md), not both."""
     if "patches" in nonlocal_:
         if "a" in nonlocal_ or "b" in nonlocal_:
@@ -284,7 +215,7 @@ def _patches(check: _Checker, nonlocal_: dict, length: Fraction) -> tuple[model.
     return tuple(model.Patch(a=a, b=b) for a, b in pairs)
 
 
-def _modulus(check: _Checker, value, length: Fraction):
+def _modulus(check: Checker, value, length: Fraction):
     """[bar] E: a positive rational, or an expression E(x) positive and finite on the closed bar."""
     if isinstance(value, int) and not isinstance(value, bool):
         value = str(value)
@@ -298,7 +229,7 @@ def _modulus(check: _Checker, value, length: Fraction):
         check.fail("bar", "E", value, exc.rule)
 
 
-def _variant_rule(check: _Checker, key: str, value):
+def _variant_rule(check: Checker, key: str, value):
     """A variant or rule name (``paper``), or a table {m: variant, default: variant}."""
     allowed = words.VARIANTS + tuple(words.VARIANT_RULES)
     if isinstance(value, str):
@@ -315,7 +246,7 @@ def _variant_rule(check: _Checker, key: str, value):
     return tuple(rule)
 
 
-def _kappa_values(check: _Checker, kappa: dict) -> tuple[Fraction, ...]:
+def _kappa_values(check: Checker, kappa: dict) -> tuple[Fraction, ...]:
     if "c" in kappa:
         for key in ("c_min", "c_max", "count"):
             if key in kappa:
@@ -329,7 +260,7 @@ def _kappa_values(check: _Checker, kappa: dict) -> tuple[Fraction, ...]:
     return tuple(lo + (hi - lo) * i / (count - 1) for i in range(count))
 
 
-def _check_geometry(check: _Checker, scene: Scene) -> None:
+def _check_geometry(check: Checker, scene: Scene) -> None:
     """Rules of section 5.1 for every (method, δ, m, problem) used (:func:`pdcouple.model.geometry`)."""
     methods = set(scene.methods) | set(scene.kappa_methods if "kappa_study" in scene.outputs or "fig14" in
                                        scene.outputs else ())
@@ -342,11 +273,11 @@ def _check_geometry(check: _Checker, scene: Scene) -> None:
                     except InputError as exc:
                         name = field_of(exc.argument)
                         section, key = FIELDS[name][1:] if name else ("nonlocal", "delta")
-                        check.fail(section, key, _show(scene.raw.get(section, {}).get(key)),
+                        check.fail(section, key, show(scene.raw.get(section, {}).get(key)),
                                    f"(with δ = {fraction_str(delta)}, m = {m}, {method}, {problem.right}): {exc.rule}")
 
 
-def _options(check: _Checker, methods: dict) -> model.SolverOptions:
+def _options(check: Checker, methods: dict) -> model.SolverOptions:
     values = {}
     for key, default in (("arithmetic", "float64"), ("delta_method", "stable"), ("reference", "FDM")):
         text = methods.get(key, default)
@@ -363,8 +294,8 @@ def _options(check: _Checker, methods: dict) -> model.SolverOptions:
 def load_scene(path: str | Path) -> Scene:
     """Read and validate a scene file; raise InputError naming the file, the key and the rule."""
     path = str(path)
-    check = _Checker(path)
-    data = _read(path)
+    check = Checker(path)
+    data = read(path)
     _check_keys(check, data)
     bar, load, nonlocal_, methods = data["bar"], data.get("load", {}), data["nonlocal"], data.get("methods", {})
     title = data.get("title", Path(path).stem)
@@ -422,10 +353,10 @@ def load_scene(path: str | Path) -> Scene:
                   conditioning_ms=tuple(check.listed("conditioning", "m", cond.get("m", ms), check.integer)),
                   dynamics=dyn_section.parse_section(check, data.get("dynamics", {})), raw=data)
     if fixed_m not in scene.ms:
-        check.fail("study", "fixed_m", fixed_m, f"must be one of [nonlocal] m = {_show(list(scene.ms))}")
+        check.fail("study", "fixed_m", fixed_m, f"must be one of [nonlocal] m = {show(list(scene.ms))}")
     if fixed_delta not in scene.deltas:
         check.fail("study", "fixed_delta", study.get("fixed_delta"),
-                   f"must be one of [nonlocal] delta = {_show([fraction_str(d) for d in scene.deltas])}")
+                   f"must be one of [nonlocal] delta = {show([fraction_str(d) for d in scene.deltas])}")
     _check_geometry(check, scene)
     dyn_section.check_scene(check, scene, scene.dynamics)
     stiffness.parse_section(scene, data.get("stiffness", {}))
