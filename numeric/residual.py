@@ -5,8 +5,8 @@ working precision, for the iterative refinement of the cancellation-safe Δ (``n
 Each matrix entry is a small rational times E/h, E/h², K/h or K/h² (sections 5.2–5.4); rounded
 from its exact Fraction value to a double-double (:func:`dd_matrix`, error ≤ 2⁻¹⁰⁶ relative), it
 carries the *exact* matrix into the residual, not the float64 one. With a modulus E(x) that varies
-(docs/discretization.md) the entries are the kernel's rational values times the nodal E_k, themselves
-double-doubles rounded from a 40-digit evaluation (``pdcouple.loads.nodal_modulus``), multiplied
+(docs/discretization.md) the entries are the kernel's rational values times the nodal E_k, given as
+double-doubles (``pdcouple.loads.nodal_modulus``: in float64 the doubles E_k themselves), multiplied
 and added in double-double by the kernel's own ``banded`` (``numeric.dd.DDArray``); such a band has
 no long runs of one value, so its residual goes diagonal by diagonal instead (``dense``). :class:`DDBanded` holds the band
 in the ``scipy.linalg.solve_banded`` layout and evaluates ``b − A x`` for double-doubles b and x

@@ -5,8 +5,8 @@ cached; f_b = −(E u′)′ and g = E(ℓ) u′(ℓ), eqs. 1–3 and docs/discr
 :mod:`pdcouple.symbolic.manufactured`); a given load (docs/discretization.md) is the body force f_b(x) with
 the traction g, u(0) = 0 and u(ℓ) = 0, and no u (:func:`given_load`). Either is evaluated at the
 nodes x_k = k h in float64, exact rationals or mpmath (:func:`nodal_data`), with the nodal moduli
-E_k = E(x_k) when E varies (:func:`nodal_modulus`; in float64 also as double-doubles rounded from a
-40-digit evaluation, for the exact matrix of the refinement's residuals). Values that are not
+E_k = E(x_k) when E varies (:func:`nodal_modulus`; in float64 the doubles E_k are the discrete
+problem's data, exact in the refinement's residuals). Values that are not
 finite real numbers at the nodes are refused with one :class:`~pdcouple.symbolic.errors.InputError`
 naming the field (``solution``, ``body_force`` or ``E``); floating-point warnings are silenced
 while evaluating, since the check reports them.
@@ -24,8 +24,6 @@ from pdcouple.symbolic.errors import InputError
 
 from .model import Problem, SolverOptions
 
-# Digits of the evaluation a float64 run rounds its nodal E_k from (to double-double: 32 digits).
-MODULUS_DIGITS = 40
 
 
 def guarded(function, argument: str, *args):
@@ -114,41 +112,41 @@ class NodalData:
 
 
 def nodal_modulus(problem: Problem, h: Fraction, n: int, options: SolverOptions):
-    """(E, E_dd): the constant E (a Fraction) and None, or E_k = E(x_k), k = 0..n, in the run's arithmetic
-    and, in float64, as double-doubles rounded from a :data:`MODULUS_DIGITS`-digit evaluation."""
+    """(E, E_dd): the constant E (a Fraction) and None, or E_k = E(x_k), k = 0..n, in the run's arithmetic.
+
+    In float64 the nodal values E_k = fl(E(x_k)), evaluated vectorised, *are* the data of the
+    discrete problem of both models (the reference and the coupling share them): they are exact
+    doubles, so their double-double form has a zero low part and the refinement's residuals use
+    exactly the matrix that was factored. Rounding E(x_k) perturbs the data of both models alike;
+    like the rounding of f_b(x_k) (numeric/delta.py) it enters Δ only at relative order eps.
+    """
     if problem.constant_E is not None:
         return problem.constant_E, None
-    import mpmath
     from pdcouple.symbolic.manufactured import _Evaluators
     expr = _modulus_expr(problem.E)
     evaluators = _Evaluators()
     evaluators.text = problem.E
+    if options.arithmetic == "float64":
+        with np.errstate(all="ignore"):
+            values = evaluators.numpy(expr)(np.arange(n + 1) * float(h))
+        bad = np.flatnonzero(~(np.isfinite(values) & (values > 0)))
+        if bad.size:
+            raise InputError("E", f"E(x) = {problem.E} must be positive and finite at every node in float64; it is "
+                                  f"not at x = {int(bad[0]) * h}")
+        return values, (values, np.zeros_like(values))
     if options.arithmetic == "exact":
         f = evaluators.exact(expr, "arithmetic")
         values = np.array([f(k * h) for k in range(n + 1)], dtype=object)
         bad = [k for k, v in enumerate(values) if not v > 0]
     else:
-        digits = MODULUS_DIGITS if options.arithmetic == "float64" else options.dps
+        import mpmath
         f = evaluators.mpmath(expr)
-        with mpmath.workdps(digits):
-            step = mpmath.mpf(h.numerator) / h.denominator
-            exact_values = [_mpf(f(k * step)) for k in range(n + 1)]
-            bad = [k for k, v in enumerate(exact_values)
-                   if not (isinstance(v, mpmath.mpf) and mpmath.isfinite(v) and v > 0)]
-            if not bad and options.arithmetic == "float64":
-                hi = np.array([float(v) for v in exact_values])
-                lo = np.array([float(v - mpmath.mpf(float(v))) for v in exact_values])
-        if not bad and options.arithmetic == "float64":
-            values = hi
-        elif not bad:
-            values = np.array(exact_values, dtype=object)
+        step = mpmath.mpf(h.numerator) / h.denominator
+        values = np.array([_mpf(f(k * step)) for k in range(n + 1)], dtype=object)
+        bad = [k for k, v in enumerate(values) if not (isinstance(v, mpmath.mpf) and mpmath.isfinite(v) and v > 0)]
     if bad:
         raise InputError("E", f"E(x) = {problem.E} must be positive and finite at every node; it is not at "
                               f"x = {bad[0] * h}")
-    if options.arithmetic == "float64":
-        if not np.all(np.isfinite(values)):
-            raise InputError("E", f"E(x) = {problem.E} exceeds the float64 range on this bar")
-        return values, (hi, lo)
     return values, None
 
 
