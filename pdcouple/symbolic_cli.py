@@ -105,7 +105,7 @@ def run_taylor(args: dict) -> str:
 def taylor_report(args: dict) -> dict:
     """The JSON object of ``pdcouple taylor --json``: the expansion's terms as exact strings, and its text."""
     import sympy as sp
-    from pdcouple.symbolic.taylor import OPERATORS, _resolve, expansion_of
+    from pdcouple.symbolic.taylor import OPERATORS, resolve, expansion_of
 
     name = args.get("operator")
     if name not in TAYLOR_OPERATORS:
@@ -125,7 +125,7 @@ def taylor_report(args: dict) -> dict:
         raise InputError("--m", "is required to write an FD stencil in delta = m h")
     options = dict(m=m, horizon_nodes=q, in_delta=None if variable is None else variable == "delta")
     expansion = expansion_of(name, order, **options)
-    resolved = _resolve(name, m)
+    resolved = resolve(name, m)
     return {"operator": resolved, "description": OPERATORS.get(resolved, resolved), "order": order, "m": m,
             "horizon_nodes": q, "variable": sp.sstr(expansion.variable), "lhs": expansion.lhs,
             "terms": [{"derivative": int(k), "coefficient": sp.sstr(c)} for k, c in expansion.terms],

@@ -219,7 +219,7 @@ OPERATORS = {
 }
 
 
-def _resolve(name: str, m: int | None) -> str:
+def resolve(name: str, m: int | None) -> str:
     """``pd`` names the stencil when m is given, the continuous operator otherwise."""
     if name == "pd":
         return "pd-stencil" if m is not None else "pd-continuous"
@@ -229,7 +229,7 @@ def _resolve(name: str, m: int | None) -> str:
 def expansion_of(name: str, order: int, m: int | None = None, horizon_nodes: int | None = None,
                  in_delta: bool | None = None) -> Expansion:
     """The expansion of a named operator of :data:`OPERATORS` up to (small parameter)**order."""
-    name = _resolve(name, m)
+    name = resolve(name, m)
     if name == "pd-continuous":
         return pd_continuous(order)
     if name.startswith("sigma"):
@@ -255,5 +255,5 @@ def expansion_of(name: str, order: int, m: int | None = None, horizon_nodes: int
 
 def render(name: str, order: int, **options) -> str:
     """Text for ``pdcouple taylor``: the operator's description and its expansion."""
-    name = _resolve(name, options.get("m"))
+    name = resolve(name, options.get("m"))
     return f"{name}: {OPERATORS.get(name, name)}\n{expansion_of(name, order, **options)}"
