@@ -105,7 +105,7 @@ def run_taylor(args: dict) -> str:
 def taylor_report(args: dict) -> dict:
     """The JSON object of ``pdcouple taylor --json``: the expansion's terms as exact strings, and its text."""
     import sympy as sp
-    from pdcouple.symbolic.taylor import OPERATORS, resolve, expansion_of
+    from pdcouple.symbolic.taylor import OPERATORS, describe, expansion_of, resolve
 
     name = args.get("operator")
     if name not in TAYLOR_OPERATORS:
@@ -130,4 +130,4 @@ def taylor_report(args: dict) -> dict:
             "horizon_nodes": q, "variable": sp.sstr(expansion.variable), "lhs": expansion.lhs,
             "terms": [{"derivative": int(k), "coefficient": sp.sstr(c)} for k, c in expansion.terms],
             "remainder": f"O({sp.sstr(expansion.variable ** expansion.remainder)})",
-            "text": f"{resolved}: {OPERATORS.get(resolved, resolved)}\n{expansion}"}
+            "text": describe(resolved, expansion)}

@@ -256,4 +256,9 @@ def expansion_of(name: str, order: int, m: int | None = None, horizon_nodes: int
 def render(name: str, order: int, **options) -> str:
     """Text for ``pdcouple taylor``: the operator's description and its expansion."""
     name = resolve(name, options.get("m"))
-    return f"{name}: {OPERATORS.get(name, name)}\n{expansion_of(name, order, **options)}"
+    return describe(name, expansion_of(name, order, **options))
+
+
+def describe(name: str, expansion: Expansion) -> str:
+    """``name: description`` and the expansion, the text :func:`render` prints (``name`` resolved)."""
+    return f"{name}: {OPERATORS.get(name, name)}\n{expansion}"
