@@ -31,7 +31,7 @@ import scipy.sparse as sps
 from pdcouple.symbolic.errors import InputError
 
 from .operator import DENSE_MAX, Reduced, Spectrum, bulk_bound, reduce, spectrum
-from .structure import coupled_system, fully_nonlocal
+from .structure import coupled_system
 
 SAFETY = 0.9
 
@@ -117,7 +117,7 @@ def _probe_width(method: str, m: int, variant, width: int) -> int:
 
 def _static(method, m, variant, sizes, h, E):
     if method == "PD":
-        return fully_nonlocal(m, sum(sizes), h, E)
+        sizes = (sum(sizes), 0, 0)
     return coupled_system(method, m, variant if method == "MSCM" else None, sizes, h, E)
 
 

@@ -7,10 +7,10 @@ peridynamic row, each for its own unknown (the node it is written at, in the cop
 at every instant. The layouts of :mod:`pdcouple.symbolic.layouts` say this as data: a row block
 with right-hand side ``fb`` is an equation of motion, its one term names the copy, and the
 kernel's copy map gives each unknown's node. :func:`structure` turns that into index arrays;
-:func:`fully_nonlocal` builds the static system of the fully nonlocal model "PD" (docs/discretization.md,
-node horizon q_k = min(k, n − k, m)) from the exact trapezoid stencils, with the same structure.
+:func:`coupled_system` assembles any method's static rows, the fully nonlocal model "PD"
+(docs/discretization.md, node horizon q_k = min(k, n − k, m)) included, from its generated kernel.
 
-Main entry points: :func:`coupled_system`, :func:`fully_nonlocal`, :class:`Structure`.
+Main entry points: :func:`coupled_system`, :class:`Structure`.
 """
 from __future__ import annotations
 
@@ -18,7 +18,6 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
-import scipy.sparse as sps
 
 INERTIAL_RHS = "fb"
 
@@ -101,7 +100,7 @@ def layout_structure(layout, node: np.ndarray, sizes: tuple[int, int, int]) -> S
 
 def coupled_system(method: str, m: int, variant: str | None, sizes: tuple[int, int, int], h: Fraction,
                    E: Fraction = Fraction(1), bc: str = "dirichlet", arithmetic: str = "float64") -> StaticSystem:
-    """The static rows of FDM, MDCM, MSCM or VHCM from the generated kernel (no load)."""
+    """The static rows of FDM, PD, MDCM, MSCM or VHCM from the generated kernel (no load)."""
     from pdcouple.kernels import kernel
     from pdcouple.numeric.assemble import assemble
     from pdcouple.symbolic.layouts import build_layout
@@ -129,28 +128,3 @@ def _dense_object(system) -> np.ndarray:
                 A[i, j] = system.ab[d, j]
     return A
 
-
-def fully_nonlocal(m: int, n: int, h: Fraction, E: Fraction = Fraction(1), bc: str = "dirichlet") -> StaticSystem:
-    """The model "PD" (docs/discretization.md): a PD row at k = 1..n−1 with q_k = min(k, n − k, m), κ = 2E/(q_k h)²,
-    and the FDM's boundary rows at 0 and n (Dirichlet; Dirichlet or the Neumann row of eq. 39 at ℓ)."""
-    from pdcouple.symbolic.stencils import one_sided_first, pd_trapezoid
-    rows, cols, vals = [0], [0], [1.0]
-    scale = float(E) / float(h) ** 2
-    weights = {q: [float(w) for w in pd_trapezoid(q).weights] for q in range(1, m + 1)}
-    for k in range(1, n):
-        q = min(k, n - k, m)
-        rows += [k] * (2 * q + 1)
-        cols += list(range(k - q, k + q + 1))
-        vals += [-scale * w for w in weights[q]]
-    if bc == "mixed":
-        stencil = one_sided_first("backward")
-        rows += [n] * len(stencil.offsets)
-        cols += [n + o for o in stencil.offsets]
-        vals += [float(E) / float(h) * float(w) for w in stencil.weights]
-    else:
-        rows, cols, vals = rows + [n], cols + [n], vals + [1.0]
-    K = sps.csr_matrix((vals, (rows, cols)), shape=(n + 1, n + 1))
-    inertial = np.arange(1, n)
-    structure = Structure(inertial, inertial.copy(), np.array([0, n]), np.array([0, n]), np.arange(n + 1),
-                          np.full(n + 1, "G", dtype=object))
-    return StaticSystem("PD", m, None, (n, 0, 0), Fraction(h), Fraction(E), K, structure)
