@@ -7,6 +7,8 @@ multiple of 4 and N ≈ 3p unknowns:
 * ``b_variable``: MSCM, E(x) = 1 − ½ exp(−200 (x − 3/2)²) (a stiffness dip inside the middle patch),
   three patches (1/4, 3/4), (5/4, 7/4), (9/4, 11/4) (extensions §3); FD rows use E_{k±½}, PD rows
   the bond stiffness (E_k + E_l)/δ_k² (docs/discretization.md);
+* ``b_everywhere``: as ``b_variable`` with E(x) = 1 + x/3, a modulus that changes at every node (no
+  stretch of the band has constant entries; reported, not part of the ratio);
 * ``c_pd``: PD on the whole bar (extensions §4), E = 1, node horizon min(k, n − k, m) h.
 
 Each case runs in a fresh child process: ``pdcouple.solve`` on the same case at p = 400 first
@@ -31,10 +33,12 @@ from _common import add_common_args, markdown_table, peak_rss_mb, run_child, wri
 
 M = 8
 E_VARIABLE = "1 - (1/2)*exp(-200*(x - 3/2)**2)"
+E_EVERYWHERE = "1 + x/3"
 THREE_PATCHES = (("1/4", "3/4"), ("5/4", "7/4"), ("9/4", "11/4"))
 CASES = {
     "a_constant": dict(method="MSCM", E=1, a=1, b=2),
     "b_variable": dict(method="MSCM", E=E_VARIABLE, patches=THREE_PATCHES),
+    "b_everywhere": dict(method="MSCM", E=E_EVERYWHERE, patches=THREE_PATCHES),
     "c_pd": dict(method="PD", E=1),
 }
 FULL_N, QUICK_N = 10**6, 10**4
@@ -107,7 +111,7 @@ def main(argv=None) -> int:
                          ["case", "method", "patches", "N", "pdcouple.solve s", "reference s", "assemble s",
                           "solve s", "Δ s", "loads s", "setup s", "max |Δ|", "converged", "peak RSS MB", "status"]))
     print(f"\nratio b/a (E(x), 3 patches over constant E, 1 patch): {ratio:.2f}" if ratio else "\nratio b/a: n/a")
-    meta = {"unknowns": n, "m": M, "E_variable": E_VARIABLE, "patches_b": THREE_PATCHES, "ratio_b_over_a": ratio,
+    meta = {"unknowns": n, "m": M, "E_variable": E_VARIABLE, "E_everywhere": E_EVERYWHERE, "patches_b": THREE_PATCHES, "ratio_b_over_a": ratio,
             "quick": args.quick}
     csv_path, json_path = write_results("real_bars_quick" if args.quick else "real_bars", rows, args.out, meta)
     print(f"\nwrote {csv_path} and {json_path}", file=sys.stderr)

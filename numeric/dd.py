@@ -119,44 +119,50 @@ def accumulate(xh: np.ndarray, xl: np.ndarray, d: np.ndarray) -> tuple[float, fl
     return size, scale
 
 
-def two_prod(a, b):
-    """p + e == a·b exactly, p = fl(a·b) (Dekker's TwoProduct by splitting; no overflow guard)."""
-    p = a * b
-    ah, al = split(a)
-    bh, bl = split(b)
-    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
-
-
 class DDArray:
-    """An array of double-doubles hi + lo (numpy arrays of one shape, or 0-d), with the operations a
-    generated kernel's ``banded`` uses: indexing, +, −, * (each with error ≤ ~2⁻¹⁰⁴ relative, the
-    sloppy double-double add and the Dekker product, renormalised) and unary minus."""
+    """An array of double-doubles hi + lo (a numpy array, or 0-d), with the operations a generated
+    kernel's ``banded`` uses: indexing, +, −, * and unary minus.
+
+    The operations are lazy: they build an expression, which :class:`DDBand` evaluates when it is
+    assigned, block by block of :data:`BLOCK_ROWS` entries, so that the dozen temporaries of a
+    double-double product stay in the CPU cache instead of streaming through memory.
+    ``lo`` None means the values are doubles exactly (the nodal moduli E_k): sums and products then
+    skip the terms of a zero low part. Results are left unnormalised (|lo| a few ulp of hi at
+    most), which the band only uses as the pair hi + lo: a sum is TwoSum plus the low parts, a
+    product Dekker's TwoProduct plus the two first-order cross terms, each with error ≤ ~2⁻¹⁰⁴
+    relative to the exact result of its operands."""
 
     __array_priority__ = 100
 
-    def __init__(self, hi, lo=None):
-        self.hi = np.asarray(hi, dtype=float)
-        self.lo = np.zeros_like(self.hi) if lo is None else np.asarray(lo, dtype=float)
+    def __init__(self, hi, lo=None, *, op: str | None = None, args: tuple = ()):
+        self._op, self._args = op, args
+        if op is None:
+            self._hi = np.asarray(hi, dtype=float)
+            self._lo = None if lo is None else np.asarray(lo, dtype=float)
+            self.ndim, self._len = self._hi.ndim, (len(self._hi) if self._hi.ndim else 0)
+        else:
+            self.ndim = max(arg.ndim for arg in args)
+            self._len = max(arg._len for arg in args)
 
     def __len__(self) -> int:
-        return len(self.hi)
+        return self._len
 
     def __getitem__(self, index) -> "DDArray":
-        return DDArray(self.hi[index], self.lo[index])
+        if self._op is not None:
+            return DDArray(*self.value())[index]
+        return DDArray(self._hi[index], None if self._lo is None else self._lo[index])
 
     @staticmethod
     def _of(value) -> "DDArray":
         return value if isinstance(value, DDArray) else DDArray(value)
 
     def __add__(self, other) -> "DDArray":
-        other = self._of(other)
-        s, e = two_sum(self.hi, other.hi)
-        return DDArray(*quick_two_sum(s, e + (self.lo + other.lo)))
+        return DDArray(None, op="add", args=(self, self._of(other)))
 
     __radd__ = __add__
 
     def __neg__(self) -> "DDArray":
-        return DDArray(-self.hi, -self.lo)
+        return DDArray(None, op="neg", args=(self,))
 
     def __sub__(self, other) -> "DDArray":
         return self + (-self._of(other))
@@ -165,16 +171,62 @@ class DDArray:
         return self._of(other) + (-self)
 
     def __mul__(self, other) -> "DDArray":
-        other = self._of(other)
-        p, e = two_prod(self.hi, other.hi)
-        return DDArray(*quick_two_sum(p, e + (self.hi * other.lo + self.lo * other.hi)))
+        return DDArray(None, op="mul", args=(self, self._of(other)))
 
     __rmul__ = __mul__
 
+    def block(self, c0: int, c1: int) -> tuple:
+        """(hi, lo) of the entries c0..c1−1 (the whole value where 0-d); lo None where zero."""
+        if self._op is None:
+            if not self.ndim:
+                return self._hi, self._lo
+            return self._hi[c0:c1], None if self._lo is None else self._lo[c0:c1]
+        if self._op == "neg":
+            hi, lo = self._args[0].block(c0, c1)
+            return -hi, None if lo is None else -lo
+        (xh, xl), (yh, yl) = (arg.block(c0, c1) for arg in self._args)
+        if self._op == "add":
+            if np.ndim(xh) == 0 and np.ndim(yh) == 0:
+                s, e = two_sum(xh, yh)
+            else:
+                s, e = two_sum_arrays(*np.broadcast_arrays(xh, yh))
+            return s, _plus(e, xl, yl)
+        if np.ndim(xh) > np.ndim(yh):
+            (xh, xl), (yh, yl) = (yh, yl), (xh, xl)   # x the scalar (a stencil value): its split once
+        p = xh * yh
+        e = product_error(yh, xh, split(xh), *split(yh))
+        return p, _plus(e, None if yl is None else xh * yl, None if xl is None else xl * yh)
+
+    def value(self) -> tuple:
+        """(hi, lo) of the whole array, evaluated block by block."""
+        if not self.ndim:
+            return self.block(0, 0)
+        hi, lo = np.empty(self._len), np.zeros(self._len)
+        _fill(self, hi, lo)
+        return hi, lo
+
+
+def _fill(value: DDArray, hi: np.ndarray, lo: np.ndarray) -> None:
+    """hi, lo (1-D arrays or views) = the value of the expression, block by block."""
+    for c0 in range(0, hi.shape[-1], BLOCK_ROWS):
+        c1 = min(hi.shape[-1], c0 + BLOCK_ROWS)
+        h, l = value.block(c0, c1)
+        hi[c0:c1] = h
+        lo[c0:c1] = 0.0 if l is None else l
+
+
+def _plus(e, *lows):
+    """e plus the low parts that are not None."""
+    for lo in lows:
+        if lo is not None:
+            e = e + lo
+    return e
+
 
 class DDBand:
-    """A band (2-D) of double-doubles that a kernel's ``banded`` fills: item assignment writes both
-    parts, item access returns a :class:`DDArray` (so ``ab[d, cols] += x`` works)."""
+    """A band (2-D) of double-doubles that a kernel's ``banded`` fills: item assignment evaluates a
+    :class:`DDArray` expression block by block and writes both parts, item access returns a
+    :class:`DDArray` of the band's entries (so ``ab[d, cols] += x`` works, block by block too)."""
 
     def __init__(self, hi: np.ndarray, lo: np.ndarray):
         self.hi, self.lo = hi, lo
@@ -188,5 +240,9 @@ class DDBand:
 
     def __setitem__(self, index, value) -> None:
         value = value if isinstance(value, DDArray) else DDArray(value)
-        self.hi[index] = value.hi
-        self.lo[index] = value.lo
+        hi, lo = self.hi[index], self.lo[index]
+        if np.ndim(hi) == 1 and hi.base is not None and lo.base is not None:    # views: filled in place
+            _fill(value, hi, lo)
+            return
+        h, l = value.value()
+        self.hi[index], self.lo[index] = h, 0.0 if l is None else l

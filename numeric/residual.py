@@ -8,7 +8,8 @@ carries the *exact* matrix into the residual, not the float64 one. With a modulu
 (docs/discretization.md) the entries are the kernel's rational values times the nodal E_k, given as
 double-doubles (``pdcouple.loads.nodal_modulus``: in float64 the doubles E_k themselves), multiplied
 and added in double-double by the kernel's own ``banded`` (``numeric.dd.DDArray``); such a band has
-no long runs of one value, so its residual goes diagonal by diagonal instead (``dense``). :class:`DDBanded` holds the band
+runs of one value only where E is constant to the last bit, and *segments* elsewhere, evaluated
+entry by entry (:func:`run_plan`). :class:`DDBanded` holds the band
 in the ``scipy.linalg.solve_banded`` layout and evaluates ``b − A x`` for double-doubles b and x
 (:meth:`DDBanded.residual`) with the error-free transformations of ``numeric.dd``, Dot2-style.
 
@@ -32,33 +33,56 @@ from .dd import (BLOCK_ROWS, DDArray, DDBand, dd_from_fraction, dd_from_values, 
                  two_sum_arrays)
 
 
-def run_plan(ab_hi: np.ndarray, ab_lo: np.ndarray | None, lower: int, upper: int, low_of: dict | None = None) -> list:
-    """The runs of :meth:`DDBanded._diagonals`; with ``ab_lo`` None the low part of a run is
-    ``low_of[hi]`` (valid when the high part determines the low one)."""
-    n, plan = ab_hi.shape[1], []
+MIN_RUN = 64     # shorter runs of one value are evaluated entry by entry (a dense segment)
+
+
+def run_plan(ab_hi: np.ndarray, ab_lo: np.ndarray | None, lower: int, upper: int, low_of: dict | None = None,
+             min_run: int = 1) -> tuple[list, list]:
+    """The band as (runs, segments), read off the assembled band once.
+
+    A run is a stretch of one constant nonzero value along a diagonal, at least ``min_run`` long:
+    (first row, length, first column, hi, lo, split of hi or None); the split is None where hi is
+    ± a power of two (then hi·x is exact in float: the finite-difference rows for binary h and E).
+    What is left of a diagonal between its runs, where it is not zero, is a *segment*
+    (first row, length, first column, diagonal index) whose entries change too often to be runs
+    (a modulus E(x) that varies): it is evaluated entry by entry. With ``ab_lo`` None the low part
+    of a run is ``low_of[hi]`` (valid when the high part determines the low one). Both lists are
+    sorted by first row."""
+    n, plan, segments = ab_hi.shape[1], [], []
     for d in range(lower + upper + 1):
         shift = d - upper
         j0, j1 = max(0, -shift), min(n, n - shift)
         if j0 >= j1:
             continue
         hi = ab_hi[d, j0:j1]
+        lo = ab_lo[d, j0:j1] if ab_lo is not None else None
         change = hi[1:] != hi[:-1]
-        if ab_lo is not None:
-            lo = ab_lo[d, j0:j1]
-            if lo.any():
-                change |= lo[1:] != lo[:-1]
-        change = np.flatnonzero(change) + 1
-        bounds = np.concatenate(([0], change, [j1 - j0]))
-        for s, t in zip(bounds[:-1].tolist(), bounds[1:].tolist()):
+        if lo is not None and lo.any():
+            change |= lo[1:] != lo[:-1]
+        bounds = np.concatenate(([0], np.flatnonzero(change) + 1, [j1 - j0]))
+        starts, lengths = bounds[:-1], np.diff(bounds)
+        nonzero = (hi[starts] != 0.0) | (lo[starts] != 0.0 if lo is not None else False)
+        long = np.flatnonzero(nonzero & (lengths >= min_run))
+        for s, t in zip(starts[long].tolist(), (starts[long] + lengths[long]).tolist()):
             a = float(hi[s])
-            if a == 0.0:
-                continue
-            low = float(ab_lo[d, j0 + s]) if ab_lo is not None else float(low_of.get(a, 0.0))
+            low = float(lo[s]) if lo is not None else float(low_of.get(a, 0.0))
             exact = abs(np.frexp(a)[0]) == 0.5
             plan.append((j0 + s + shift, t - s, j0 + s, a, low,
                          None if exact else tuple(float(v) for v in split(a))))
+        if min_run > 1:
+            taken = (hi != 0.0) if lo is None else (hi != 0.0) | (lo != 0.0)
+            for r in long.tolist():
+                taken[starts[r]:starts[r] + lengths[r]] = False
+            where = np.flatnonzero(taken)
+            if where.size:
+                gaps = np.flatnonzero(np.diff(where) > 1)
+                firsts = np.concatenate(([where[0]], where[gaps + 1]))
+                lasts = np.concatenate((where[gaps], [where[-1]]))
+                for s, t in zip(firsts.tolist(), (lasts + 1).tolist()):
+                    segments.append((j0 + s + shift, t - s, j0 + s, d))
     plan.sort(key=lambda run: run[0])
-    return plan
+    segments.sort(key=lambda seg: seg[0])
+    return plan, segments
 
 
 def _in_block(runs: list, c0: int, c1: int):
@@ -123,51 +147,31 @@ class DDBanded:
     lower: int
     upper: int
     _plan: tuple | None = field(default=None, repr=False)
-    dense: bool = False
+    min_run: int = 1
 
     @property
     def size(self) -> int:
         return self.hi.shape[1]
 
-    def _diagonals(self) -> tuple[list, list]:
-        """The nonzero entries of the band as runs of one constant value along a diagonal (read
-        off the assembled band, computed once): the kernels fill each diagonal by slices of a few
-        distinct values, so a diagonal is a handful of runs, each restricted to where it is
-        nonzero. A run is (first row, length, first column, hi, lo, split of hi or None); the split
-        is None where hi is ± a power of two (then hi·x is exact in float: the finite-difference
-        rows for binary h and E). Returned as (singles, pairs) by :func:`pair_runs`."""
+    def _diagonals(self) -> tuple[list, list, list]:
+        """The nonzero entries of the band, read off the assembled band once, as (singles, pairs,
+        segments): the runs of :func:`run_plan` split by :func:`pair_runs`, and the segments
+        evaluated entry by entry. The kernels fill each diagonal by slices of a few distinct values,
+        so with a constant modulus a diagonal is a handful of runs (``min_run`` 1, no segments);
+        with nodal moduli E_k that vary (``min_run`` :data:`MIN_RUN`) the runs are where E is
+        constant to the last bit and the segments where it is not."""
         if self._plan is None:
-            self._plan = pair_runs(run_plan(self.hi, self.lo, self.lower, self.upper))
+            runs, segments = run_plan(self.hi, self.lo, self.lower, self.upper, min_run=self.min_run)
+            self._plan = (*pair_runs(runs), segments)
         return self._plan
 
-    def _dense_residual(self, acc: np.ndarray, comp: np.ndarray, xh: np.ndarray, xl: np.ndarray):
-        """:meth:`residual` for a band whose values change along every diagonal (nodal moduli that
-        vary): each diagonal's products a·x split entry by entry (Dekker), by row blocks, Dot2 as there."""
-        n, width = self.size, self.lower + self.upper + 1
-        for c0 in range(0, n, BLOCK_ROWS):
-            c1 = min(n, c0 + BLOCK_ROWS)
-            for d in range(width):
-                shift = d - self.upper            # ab[d, j] = A[j + shift, j]: row i reads column i − shift
-                i0, i1 = max(c0, shift), min(c1, n + shift)
-                if i0 >= i1:
-                    continue
-                j0, j1 = i0 - shift, i1 - shift
-                a, alo = self.hi[d, j0:j1], self.lo[d, j0:j1]
-                if not a.any():
-                    continue
-                b = xh[j0:j1]
-                e = product_error(b, a, split(a), *split(b))
-                e += b * alo
-                e += xl[j0:j1] * a
-                dot2_subtract(acc[i0:i1], comp[i0:i1], b * a, e)
-        return acc, comp
-
     def residual(self, bh: np.ndarray, bl: np.ndarray, xh: np.ndarray, xl: np.ndarray):
-        """b − A · x for double-doubles b = bh + bl and x = xh + xl, vectorised along each diagonal
-        over its nonzero extent; returns an unnormalised pair (s, c), value s + c.
+        """b − A · x for double-doubles b = bh + bl and x = xh + xl, vectorised along each run and
+        segment of the band; returns an unnormalised pair (s, c), value s + c.
 
-        Each product a·xh is split exactly (Dekker's TwoProduct with the split of the band computed
-        once; skipped where a is a power of two, the product being exact); the high parts are
+        Each product a·xh is split exactly (Dekker's TwoProduct, with the split of a run's value
+        computed once; skipped where a is a power of two, the product being exact; on a segment the
+        entries are split one by one); the high parts are
         subtracted with Knuth's TwoSum from one float accumulator and all error terms (and the
         first-order terms a·xl, lo·xh) from a second one: Ogita, Rump and Oishi's Dot2, as
         accurate as if computed in twice the working precision (error ≤ eps·|b − Ax| +
@@ -175,12 +179,10 @@ class DDBanded:
         """
         acc = np.array(bh, dtype=float)
         comp = np.array(bl, dtype=float)
-        if self.dense:
-            return self._dense_residual(acc, comp, xh, xl)
-        singles, pairs = self._diagonals()
+        singles, pairs, segments = self._diagonals()
         n, chunk = self.size, BLOCK_ROWS
         has_xl = bool(xl.any())         # x = xh exactly (the first step of a refinement): no a·xl terms
-        need_split = any(run[5] is not None for run in singles)
+        need_split = bool(segments) or any(run[5] is not None for run in singles)
         # Row blocks of BLOCK_ROWS rows, all runs within a block: the temporaries stay in
         # cache (numpy otherwise streams ~20 full-length temporaries per diagonal through memory).
         for c0 in range(0, n, chunk):
@@ -197,6 +199,16 @@ class DDBanded:
                     e = _add(e, product_error(b, a, parts, xsh[j0 - x0:j1 - x0], xsl[j0 - x0:j1 - x0]))
                 if lo:
                     e = _add(e, b * lo)
+                dot2_subtract(acc[i0:i1], comp[i0:i1], b * a, e)
+            for (r0, length, col, d), i0, i1 in _in_block(segments, c0, c1):
+                j0 = col + i0 - r0
+                j1 = j0 + i1 - i0
+                a = self.hi[d, j0:j1]
+                b = xh[j0:j1]
+                e = product_error(b, a, split(a), xsh[j0 - x0:j1 - x0], xsl[j0 - x0:j1 - x0])
+                e += b * self.lo[d, j0:j1]
+                if has_xl:
+                    e += xl[j0:j1] * a
                 dot2_subtract(acc[i0:i1], comp[i0:i1], b * a, e)
             for (r0, length, k, a, lo, parts), i0, i1 in _in_block(pairs, c0, c1):
                 up, down = xh[i0 + k:i1 + k], xh[i0 - k:i1 - k]
@@ -248,7 +260,7 @@ def dd_matrix(kernel, sizes: tuple[int, ...], h, E, kappa_factor=1, out: np.ndar
                 break
         if low_of is not None:
             A = DDBanded(out, None, lower, upper)
-            A._plan = pair_runs(run_plan(out, None, lower, upper, low_of))
+            A._plan = (*pair_runs(run_plan(out, None, lower, upper, low_of)[0]), [])
             return A
         ab_lo = np.zeros(shape)
         kernel.banded(*sizes, lo, ones, ab_lo)
@@ -267,8 +279,8 @@ def _variable_matrix(kernel, sizes: tuple[int, ...], h, E: tuple, kappa_factor, 
     shape = (lower + upper + 1, kernel.size(*sizes))
     ab_hi = out if out is not None and out.shape == shape and out.dtype == np.float64 else np.zeros(shape)
     band = DDBand(ab_hi, np.zeros(shape))
-    kernel.banded(*sizes, DDArray(*values), DDArray(*E), band)
-    return DDBanded(band.hi, band.lo, lower, upper, dense=True)
+    kernel.banded(*sizes, DDArray(*values), DDArray(E[0], E[1] if E[1].any() else None), band)
+    return DDBanded(band.hi, band.lo, lower, upper, min_run=MIN_RUN)
 
 
 def dd_rhs(kernel, sizes: tuple[int, ...], fb, g, u0, ul) -> tuple[np.ndarray, np.ndarray]:

@@ -50,7 +50,8 @@ def _entries(singles, pairs):
 def test_paired_runs_cover_the_band_once(method, variant, bc, m):
     case, sizes, _, system = _system(method, bc, m, Fraction(m, 40), variant=variant)
     A = dd_matrix(system.kernel, sizes, *_constants(case))
-    plan = run_plan(A.hi, A.lo, A.lower, A.upper)
+    plan, segments = run_plan(A.hi, A.lo, A.lower, A.upper)
+    assert not segments
     singles, pairs = pair_runs(plan)
     assert _entries(singles, pairs) == _entries(plan, [])
     if method != "FDM" or bc == "dirichlet":
