@@ -1,4 +1,4 @@
-"""The ``pdcouple`` command line: solve, run, codegen, vmax, taylor, dispersion, reflect.
+"""The ``pdcouple`` command line: solve, run, adapt, codegen, vmax, taylor, dispersion, reflect.
 
 Bad input ends with one line ``pdcouple: error: ARGUMENT: RULE`` on stderr and exit status 2;
 errors raised by the core name a model field and are worded here as the flag
@@ -54,6 +54,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress bar; with --out, no tables on stdout "
                                                           "(default: a progress bar on a terminal)")
 
+    from .adapt.cli import add_adapt_arguments
+    add_adapt_arguments(sub.add_parser("adapt", help="place the nonlocal patches to a tolerance on the modeling error "
+                                                     "against PD everywhere"))
+
     from .codegen_cli import add_codegen_arguments
     add_codegen_arguments(sub.add_parser("codegen", help="write, check or show the generated assembly modules"))
     add_vmax_arguments(sub.add_parser("vmax", help="closed-form modeling error v(x), v_max, x_max (section 3.2)"))
@@ -75,6 +79,9 @@ def _command(args) -> int:
     if args.command == "solve":
         from .solve_cli import run_solve
         return run_solve(args)
+    if args.command == "adapt":
+        from .adapt.cli import run_adapt
+        return run_adapt(args)
     if args.command == "codegen":
         from .codegen_cli import run_codegen
         return run_codegen(args)

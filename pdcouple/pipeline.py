@@ -59,6 +59,14 @@ def _factor_and_solve(system, options: SolverOptions, keep_factors: bool, need_s
     return None, solve(system, progress=progress)
 
 
+def solve_on_grid(problem: Problem, disc: Discretization, options: SolverOptions, data: NodalData) -> np.ndarray:
+    """The method's float solution on the grid nodes (no Δ), from nodal data already built."""
+    geo = geometry(problem, disc, options)
+    system = _assemble(problem, disc, geo, data, options)
+    _, x = _factor_and_solve(system, options, keep_factors=False, need_solution=True)
+    return system.to_grid(x)
+
+
 class Reference:
     """The FDM solution on one grid (shared by all methods with the same grid, BC and data).
 

@@ -15,7 +15,8 @@ FIGURES = ("fig3", "fig10", "fig11", "fig12", "fig13", "fig14", "fig15")
 TABLE_OUTPUTS = ("solution", "delta", "delta_max", "v_max", "relative_error", "condition_number",
                  "delta_convergence", "m_convergence", "kappa_study", "generated_code", "stiffness_drop")
 DYNAMICS_OUTPUTS = ("energy", "reflection", "spacetime")      # waves (pdcouple.dynamics.section)
-OUTPUTS = TABLE_OUTPUTS + FIGURES + DYNAMICS_OUTPUTS
+ADAPT_OUTPUTS = ("adapt", "adapt_figure")                     # adaptivity (pdcouple.adapt.section)
+OUTPUTS = TABLE_OUTPUTS + FIGURES + DYNAMICS_OUTPUTS + ADAPT_OUTPUTS
 
 # field → (CLI flag, scene section, scene key)
 FIELDS = {
@@ -36,6 +37,7 @@ FIELDS = {
     "delta_method": ("--delta-method", "methods", "delta_method"),
     "reference": ("--reference", "methods", "reference"),
     "kappa_factor": ("--kappa-factor", "kappa", "c"),
+    "tol": ("--tol", "adapt", "tol"),
 }
 
 

@@ -1,0 +1,131 @@
+"""Estimates of ‖u_CM − u_PD‖∞ without the fine solve (extensions §6).
+
+The error e = u_CM − u_PD solves A_PD e = r, r = A_PD u_CM − f_b the residual of the nonlocal
+equations at the coupled solution. Where the coupled model uses finite-difference rows, those hold,
+so r = (A_PD − A_FD) u_CM = −δ_h F / h: the difference of the *flux defect* F across the sections
+k ± ½ — the nonlocal bond force across a section minus the local stress there
+(``symbolic.indicator``); inside a patch the PD rows hold and F = 0. Weighted by the local model's
+Green's function (the dual solve of −(E w′)′ = r with the bar's boundary conditions, in closed form
+in 1D) the error is
+
+    e(x) = ∫_0^x (F(t) + C) / E(t) dt,   C = 0 (mixed: no flux at ℓ), C = −∫F/E / ∫1/E (Dirichlet).
+
+:func:`profile` is this integral (trapezoid); :func:`predicted` feeds it the indicator Ψ on the
+local solution (a priori, for the placement); :func:`posterior` the discrete flux defect of the
+coupled solution itself (a posteriori),
+
+    F_{k+½} = h Σ_{bonds i ≤ k < l, l − i ≤ q} ω_{l−i}/((l − i) h) · (E_i + E_l)/(q h)² · (u_l − u_i) − (same, q = 1),
+
+the PD row's bond forces in flux form with the trapezoid weights of ``symbolic.stencils`` (q = 1 is
+the FD flux E_{k+½}(u_{k+1} − u_k)/h). In flux form the rounding of u enters F as eps·E|u|/h, not
+the eps·E|u|/h² of a row residual, so the estimate stays clean at 10⁶ unknowns. Left out: the
+residuals of the coupling rows themselves (interfaces; they vanish where the solution is a cubic
+and E constant there) and the difference between the local and nonlocal Green's functions.
+"""
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+
+
+def profile(x: np.ndarray, flux: np.ndarray, E: np.ndarray, bc: str) -> np.ndarray:
+    """e at the points x from the flux defect and E there (module docstring)."""
+    w = np.diff(x)
+    g = flux / E
+    e = np.concatenate(([0.0], np.cumsum(w * (g[1:] + g[:-1]) / 2)))
+    if bc == "dirichlet":
+        c = np.concatenate(([0.0], np.cumsum(w * (1 / E[1:] + 1 / E[:-1]) / 2)))
+        e = e - c * (e[-1] / c[-1])
+    return e
+
+
+def predicted(indicator, patches) -> float:
+    """max |e| from the indicator Ψ on the local solution, zero inside the patches."""
+    flux = np.where(indicator.outside(patches), indicator.psi, 0.0)
+    return float(np.max(np.abs(profile(indicator.x, flux, indicator.E, indicator.bc))))
+
+
+def _bond_weights(q: int) -> list[float]:
+    """ω_L / (L q²) in units of 1/h for L = 1..q, from the trapezoid weights of symbolic.stencils."""
+    from pdcouple.symbolic.stencils import trapezoid_weights
+    return [float(w / (L * q * q)) for L, w in enumerate(trapezoid_weights(q), start=1)]
+
+
+def active_cuts(E_nodes, n: int, m: int, cubic_exact: bool) -> np.ndarray:
+    """Sections k + ½ (k = 0..n−1) where the flux defect can be nonzero: everywhere unless the load
+    keeps the solution a cubic where E is constant; then within m + 1 of a change of E_k."""
+    if not cubic_exact:
+        return np.arange(n)
+    if np.ndim(E_nodes) == 0:
+        return np.arange(0)
+    change = np.flatnonzero(E_nodes[1:] != E_nodes[:-1])
+    if change.size == 0:
+        return np.arange(0)
+    mark = np.zeros(n + 1, dtype=np.int64)
+    np.add.at(mark, np.maximum(change - m - 1, 0), 1)
+    np.add.at(mark, np.minimum(change + m + 2, n), -1)
+    return np.flatnonzero(np.cumsum(mark)[:n] > 0)
+
+
+def bond_flux(u: np.ndarray, E: np.ndarray, h: Fraction, m: int, cuts: np.ndarray, local: bool = True) -> np.ndarray:
+    """The PD flux Φ_{k+½} of horizon min(m, k + 1, n − k) at the given cuts (module docstring),
+    minus the FD flux E_{k+½}(u_{k+1} − u_k)/h when ``local`` (then the flux defect F)."""
+    n = u.size - 1
+    out = np.zeros(cuts.size)
+    for q in range(1, m + 1):
+        here = np.minimum(np.minimum(cuts + 1, n - cuts), m) == q
+        if not here.any():
+            continue
+        k = cuts[here]
+        total = np.zeros(k.size)
+        for L, w in enumerate(_bond_weights(q), start=1):
+            for t in range(L):
+                i = k - t
+                total += w * (E[i] + E[i + L]) * (u[i + L] - u[i])
+        if local:
+            total -= 0.5 * (E[k] + E[k + 1]) * (u[k + 1] - u[k])
+        out[here] = total / float(h)
+    return out
+
+
+def posterior(u: np.ndarray, E_nodes, fb, h: Fraction, m: int, bc: str, patches, cubic_exact: bool) -> tuple:
+    """(max |e|, e at the nodes) from the coupled solution u on the grid nodes.
+
+    h r_k, the residual of the PD row k at u, is taken in flux form: −(F_{k+½} − F_{k−½}) with the
+    flux defect F on the finite-difference rows away from the patches (where the FD rows hold), and
+    −(Φ_{k+½} − Φ_{k−½}) − h f_b(x_k) with the PD flux Φ on the rows within 2m + 2 nodes of an
+    interface (where the coupling rows hold instead); zero inside a patch, where the PD rows hold.
+    Then F(x) = Σ_{x_k > x} h r_k and e by :func:`profile` on the nodes."""
+    n = u.size - 1
+    E = np.broadcast_to(np.asarray(E_nodes, dtype=float), u.shape)
+    hf = float(h)
+    hr = np.zeros(n + 1)
+    inside = np.zeros(n + 1, dtype=bool)
+    near = np.zeros(n + 1, dtype=bool)
+    w = 2 * m + 2
+    for ka, kb in patches:
+        inside[ka:kb + 1] = True
+        for k in (ka, kb):
+            near[max(1, k - w):min(n, k + w + 1)] = True
+    cuts = active_cuts(E_nodes, n, m, cubic_exact)
+    cuts = cuts[~(inside[cuts] & inside[cuts + 1]) & ~near[cuts] & ~near[cuts + 1]]
+    flux = np.zeros(n)
+    flux[cuts] = bond_flux(u, E, h, m, cuts)
+    rows = np.arange(1, n)
+    plain = rows[~near[rows]]
+    hr[plain] = flux[plain - 1] - flux[plain]
+    rows_near = np.flatnonzero(near)
+    if rows_near.size:
+        around = np.unique(np.concatenate((rows_near - 1, rows_near)))
+        phi = np.zeros(n)
+        phi[around] = bond_flux(u, E, h, m, around, local=False)
+        fbs = np.broadcast_to(np.asarray(fb, dtype=float), u.shape)
+        hr[rows_near] = phi[rows_near - 1] - phi[rows_near] - hf * fbs[rows_near]
+    F = np.concatenate((np.cumsum(hr[:0:-1])[::-1], [0.0]))[:n]     # F_{k+½} = Σ_{j > k} h r_j
+    Ehalf = 0.5 * (E[1:] + E[:-1])
+    e = np.concatenate(([0.0], np.cumsum(hf * F / Ehalf)))
+    if bc == "dirichlet":
+        c = np.concatenate(([0.0], np.cumsum(hf / Ehalf)))
+        e = e - c * (e[-1] / c[-1])
+    return float(np.max(np.abs(e))), e

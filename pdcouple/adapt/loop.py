@@ -1,0 +1,188 @@
+"""The adaptive loop: patches placed, merged and grown until ‖u_CM − u_PD‖∞ ≤ τ (extensions §6).
+
+1. The indicator Ψ on the local solution (``pdcouple.adapt.indicator``) gives an a priori error
+   for any placement; :func:`pdcouple.adapt.placement.place` finds the shortest placement whose
+   predicted error, times the calibration c, is at most τ / SAFETY.
+2. That placement is solved (float64) and the a posteriori estimate at the coupled solution
+   (``pdcouple.adapt.estimate.posterior``) computed; c becomes posterior / predicted, which
+   corrects what the leading Taylor terms of Ψ miss when δ is not small against the scale of E.
+3. Repeat with the new c while the placement changes (at most MAX_ITERATIONS solves), keeping the
+   shortest placement whose posterior estimate is ≤ τ / SAFETY.
+
+SAFETY = 1.25 covers an effectivity (estimate / true error) down to 0.8, the range the tests check
+on the bundled and generated problems. With ``verify`` the true error of the accepted placement is
+computed from a fine (PD everywhere) solve with the cancellation-safe difference
+(``pdcouple.pipeline.run`` with reference PD); while it exceeds τ the calibration takes the true
+error instead and the placement grows, so a verified placement always meets τ. When even the widest
+placement the size rules allow cannot meet τ, the result says so (``met`` False) with what it
+reaches. Entry point: :func:`adapt`.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+from pdcouple import model
+from pdcouple.symbolic.errors import InputError
+
+from .estimate import posterior, predicted
+from .indicator import Indicator
+from .placement import Rules, length, place
+
+SAFETY = 1.25
+MAX_ITERATIONS = 8
+MAX_VERIFY = 4
+
+
+@dataclass
+class Adapted:
+    """The outcome of :func:`adapt`."""
+
+    problem: model.Problem
+    method: str
+    variant: str | None
+    delta: Fraction
+    m: int
+    tol: float
+    patches: tuple            # ((a, b) Fractions)
+    estimated_error: float
+    predicted_error: float
+    met: bool
+    reason: str | None
+    iterations: list
+    timings: dict
+    indicator: Indicator
+    u: object = None
+    error_profile: object = None
+    true_error: float | None = None
+    true_profile: object = None
+    verified: bool = False
+    history: list = field(default_factory=list)
+
+    @property
+    def nonlocal_fraction(self) -> float:
+        return float(sum(b - a for a, b in self.patches) / self.problem.length)
+
+    @property
+    def effectivity(self) -> float | None:
+        if self.true_error is None or self.true_error == 0:
+            return None
+        return self.estimated_error / self.true_error
+
+
+def _problem_with(problem: model.Problem, patches) -> model.Problem:
+    from dataclasses import replace
+    return replace(problem, patches=tuple(model.Patch(a=a, b=b) for a, b in patches))
+
+
+def _fractions(placement, h: Fraction):
+    return tuple((ka * h, kb * h) for ka, kb in placement)
+
+
+def coupled_solution(problem, disc, options, data):
+    """u_CM on the grid nodes (float64), FDM where there is no patch."""
+    from pdcouple.pipeline import solve_on_grid
+    if not problem.patches:
+        disc = model.Discretization(method="FDM", delta=disc.h, m=1)
+    return solve_on_grid(problem, disc, options, data)
+
+
+def true_error(problem, disc) -> tuple:
+    """(‖u_CM − u_PD‖∞, e at the nodes) by the cancellation-safe difference against a PD solve of
+    horizon δ = m h (FDM where there is no patch)."""
+    from pdcouple.pipeline import run, solve_reference
+    options = model.SolverOptions(reference="PD")
+    reference = solve_reference(problem, disc.h, options, m=disc.m)
+    if not problem.patches:
+        disc = model.Discretization(method="FDM", delta=disc.h, m=1)
+    solved = run(problem, disc, options, reference=reference)
+    return float(solved.max_abs_delta), solved.delta
+
+
+def adapt(problem: model.Problem, method: str, delta, m: int, tol: float, variant: str | None = None,
+          verify: bool = False) -> Adapted:
+    """Adapt the patches of ``method`` on ``problem`` (its own patches are ignored) to ``tol``."""
+    from pdcouple.loads import nodal_data
+    if not tol > 0:
+        raise InputError("tol", f"the tolerance must be a positive number, not {tol!r}")
+    if method not in ("MDCM", "MSCM", "VHCM"):
+        raise InputError("method", f"adapt places the patches of a coupling method (MDCM, MSCM, VHCM), not {method!r}")
+    t0 = time.perf_counter()
+    disc = model.make_discretization(method=method, delta=delta, m=m, variant=variant)
+    base = _problem_with(problem, ())
+    options = model.SolverOptions(delta_method="naive")
+    model.geometry(base, model.Discretization(method="PD", delta=disc.delta, m=disc.m), options)
+    h, n = disc.h, int(problem.length / disc.h)
+    timings = {}
+    indicator = Indicator.build(base, h, disc.m)
+    rules = Rules.of(method, problem.bc, disc.m, disc.kernel_variant)
+    data = nodal_data(base, h, n, options)
+    timings["indicator"] = time.perf_counter() - t0
+    budget = tol / SAFETY
+    scale, iterations, best, seen = 1.0, [], None, {}
+    placement, pred = place(indicator, budget, rules)
+    timings["placement"] = time.perf_counter() - t0 - timings["indicator"]
+    solve_time = estimate_time = 0.0
+    for _ in range(MAX_ITERATIONS):
+        if placement in seen:
+            break
+        t1 = time.perf_counter()
+        trial = _problem_with(base, _fractions(placement, h))
+        u = coupled_solution(trial, disc, options, data)
+        t2 = time.perf_counter()
+        est, profile = posterior(u, data.E, data.fb, h, disc.m, problem.bc, placement, indicator.cubic_exact)
+        pred = predicted(indicator, placement)
+        estimate_time += time.perf_counter() - t2
+        solve_time += t2 - t1
+        seen[placement] = (est, u, profile)
+        iterations.append({"patches": [[str(a), str(b)] for a, b in _fractions(placement, h)],
+                           "predicted_error": pred, "estimated_error": est})
+        if est <= budget and (best is None or length(placement) < length(best)):
+            best = placement
+        if pred > 0 and est > 0:
+            scale = est / pred
+        placement, _ = place(indicator, budget / scale, rules)
+    timings.update(solves=solve_time, estimates=estimate_time)
+    met = best is not None
+    chosen = best if met else min(seen, key=lambda p: seen[p][0])
+    est, u, profile = seen[chosen]
+    reason = None
+    if not met:
+        reason = (f"τ = {tol:g} cannot be met by {method} patches within the size rules: the widest placement "
+                  f"reaches an estimated {est:.3g}; only PD everywhere (the fine model) meets it")
+    result = Adapted(base, method, variant, disc.delta, disc.m, tol, _fractions(chosen, h), est,
+                     predicted(indicator, chosen), met, reason, iterations, timings, indicator, u, profile)
+    if verify:
+        _verify(result, disc, indicator, rules, budget, data, options, seen)
+    timings["total"] = time.perf_counter() - t0
+    return result
+
+
+def _verify(result: Adapted, disc, indicator, rules, budget: float, data, options, seen) -> None:
+    """The true error of the accepted placement; grow while it exceeds τ (module docstring)."""
+    t0 = time.perf_counter()
+    h = disc.h
+    placement = tuple((int(a / h), int(b / h)) for a, b in result.patches)
+    scale = 1.0
+    for _ in range(MAX_VERIFY):
+        true, profile = true_error(_problem_with(result.problem, _fractions(placement, h)), disc)
+        est = seen[placement][0] if placement in seen else posterior(
+            coupled_solution(_problem_with(result.problem, _fractions(placement, h)), disc, options, data),
+            data.E, data.fb, h, disc.m, result.problem.bc, placement, indicator.cubic_exact)[0]
+        result.patches, result.estimated_error = _fractions(placement, h), est
+        result.predicted_error = predicted(indicator, placement)
+        result.true_error, result.true_profile, result.verified = true, profile, True
+        result.met = true <= result.tol
+        if result.met or result.reason is not None:
+            break
+        pred = predicted(indicator, placement)
+        scale = max(scale * 2, true / pred if pred > 0 else scale * 2)
+        grown, _ = place(indicator, budget / scale, rules)
+        if grown == placement:
+            break
+        placement = grown
+    if not result.met and result.reason is None:
+        result.reason = (f"the verified error {result.true_error:.3g} exceeds τ = {result.tol:g} after "
+                         f"{MAX_VERIFY} growth steps")
+    result.timings["verify"] = time.perf_counter() - t0

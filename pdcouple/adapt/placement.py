@@ -1,0 +1,134 @@
+"""Patches as short as a budget on the predicted error allows, within the layout's size rules.
+
+A placement is a tuple of patches (k_a, k_b) in grid indices. :class:`Rules` reads from the method's
+layout (``symbolic.sizes.size_rules``) the least distance of a patch from each end, the least patch
+length and the least gap between two patches (2δ + h and more, extensions §3), in grid spacings.
+
+:func:`place` searches the one-parameter family of the super-level sets {|Ψ|/E > t} of the
+indicator (``pdcouple.adapt.indicator``): each set is closed up to the rules (intervals too close
+merged, too short grown, kept off the ends) and the largest t whose placement meets the budget is
+found by bisection in log t; then each end is moved inwards, one at a time, as long as the budget
+still holds. The predicted error is the a priori estimate of ``pdcouple.adapt.estimate``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .estimate import predicted
+
+BISECTIONS = 40
+
+
+@dataclass(frozen=True)
+class Rules:
+    """Least sizes in grid spacings: from the left end, patch length, gap, to the right end."""
+
+    left: int
+    length: int
+    gap: int
+    right: int
+
+    @classmethod
+    def of(cls, method: str, bc: str, m: int, variant: str) -> "Rules":
+        from pdcouple.symbolic.layouts import build_layout
+        from pdcouple.symbolic.sizes import size_rules
+        least = [1] * 5
+        for rule in size_rules(build_layout(method, bc, m, variant, 2)):
+            used = [i for i, c in enumerate(rule.coeffs) if c]
+            if len(used) == 1:
+                i = used[0]
+                least[i] = max(least[i], -(-rule.bound // rule.coeffs[i]))
+        return cls(left=least[0], length=max(least[1], least[3]), gap=least[2], right=least[4])
+
+
+def close(intervals, rules: Rules, n: int):
+    """The intervals (sorted, in grid indices) made a valid placement, or None if none exists."""
+    out = []
+    lo_end, hi_end = rules.left, n - rules.right
+    if hi_end - lo_end < rules.length:
+        return None
+    for a, b in intervals:
+        a, b = max(a, lo_end), min(b, hi_end)
+        if b - a < rules.length:
+            mid = (a + b) // 2
+            a = max(lo_end, min(mid - rules.length // 2, hi_end - rules.length))
+            b = a + rules.length
+        if out and a - out[-1][1] < rules.gap:
+            out[-1] = (out[-1][0], max(out[-1][1], b))
+        else:
+            out.append((a, b))
+    return tuple(out)
+
+
+def level_set(indicator, t: float, rules: Rules):
+    """The valid placement covering {|Ψ|/E > t} on the sample grid, ends rounded outwards."""
+    density = np.abs(indicator.psi) / indicator.E
+    above = density > t
+    if not above.any():
+        return ()
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], above.view(np.int8), [0]))))
+    k = indicator.k
+    intervals = []
+    for s, e in zip(edges[::2].tolist(), edges[1::2].tolist()):
+        a = int(k[max(s - 1, 0)])
+        b = int(k[min(e, k.size - 1)])
+        intervals.append((a, b))
+    return close(intervals, rules, indicator.n)
+
+
+def _tighten(indicator, placement, budget: float, rules: Rules):
+    """Move each end inwards, by bisection on grid indices, while the predicted error stays ≤ budget."""
+    placement = list(placement)
+    for i in range(len(placement)):
+        for side in (0, 1):
+            a, b = placement[i]
+            lo_lim = rules.left if i == 0 else placement[i - 1][1] + rules.gap
+            hi_lim = indicator.n - rules.right if i == len(placement) - 1 else placement[i + 1][0] - rules.gap
+            if side == 0:
+                good, bad = a, min(b - rules.length, hi_lim) + 1
+            else:
+                good, bad = b, max(a + rules.length, lo_lim) - 1
+            while abs(bad - good) > 1:
+                mid = (good + bad) // 2
+                trial = list(placement)
+                trial[i] = (mid, b) if side == 0 else (a, mid)
+                if predicted(indicator, trial) <= budget:
+                    good = mid
+                else:
+                    bad = mid
+            placement[i] = (good, b) if side == 0 else (a, good)
+    return tuple(placement)
+
+
+def place(indicator, budget: float, rules: Rules):
+    """(placement, predicted error): the shortest placement of the family meeting ``budget``, or
+    (widest valid placement, its predicted error) when none does (then the error exceeds the budget)."""
+    if predicted(indicator, ()) <= budget:
+        return (), predicted(indicator, ())
+    density = np.abs(indicator.psi) / indicator.E
+    positive = density[density > 0]
+    widest = close([(rules.left, indicator.n - rules.right)], rules, indicator.n)
+    if widest is None or positive.size == 0:
+        return widest or (), predicted(indicator, widest or ())
+    if predicted(indicator, widest) > budget:
+        return widest, predicted(indicator, widest)
+    lo, hi = np.log(positive.min()) - 1.0, np.log(positive.max())
+    best = widest
+    for _ in range(BISECTIONS):
+        mid = (lo + hi) / 2
+        trial = level_set(indicator, float(np.exp(mid)), rules)
+        if trial is not None and trial and predicted(indicator, trial) <= budget:
+            best, lo = trial, mid
+        else:
+            hi = mid
+        if hi - lo < 1e-3:
+            break
+    best = _tighten(indicator, best, budget, rules)
+    return best, predicted(indicator, best)
+
+
+def length(placement) -> int:
+    """Total length in grid spacings."""
+    return sum(b - a for a, b in placement)
