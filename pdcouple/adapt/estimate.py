@@ -89,13 +89,33 @@ def bond_flux(u: np.ndarray, E: np.ndarray, h: Fraction, m: int, cuts: np.ndarra
     return out
 
 
+def pd_rows(u: np.ndarray, E: np.ndarray, h: Fraction, m: int, rows: np.ndarray) -> np.ndarray:
+    """(A_PD u)_k at interior rows k: Σ_j ω_j/(j h) · (E_k + E_{k±j})/(q_k h)² · (u_k − u_{k±j}),
+    q_k = min(k, n − k, m) (extensions §4), with the trapezoid weights of symbolic.stencils."""
+    n = u.size - 1
+    out = np.zeros(rows.size)
+    qk = np.minimum(np.minimum(rows, n - rows), m)
+    for q in range(1, m + 1):
+        here = qk == q
+        if not here.any():
+            continue
+        k = rows[here]
+        total = np.zeros(k.size)
+        for j, w in enumerate(_bond_weights(q), start=1):
+            for s in (j, -j):
+                total += w * (E[k] + E[k + s]) * (u[k] - u[k + s])
+        out[here] = total / float(h) ** 2
+    return out
+
+
 def posterior(u: np.ndarray, E_nodes, fb, h: Fraction, m: int, bc: str, patches, cubic_exact: bool) -> tuple:
     """(max |e|, e at the nodes) from the coupled solution u on the grid nodes.
 
-    h r_k, the residual of the PD row k at u, is taken in flux form: −(F_{k+½} − F_{k−½}) with the
-    flux defect F on the finite-difference rows away from the patches (where the FD rows hold), and
-    −(Φ_{k+½} − Φ_{k−½}) − h f_b(x_k) with the PD flux Φ on the rows within 2m + 2 nodes of an
-    interface (where the coupling rows hold instead); zero inside a patch, where the PD rows hold.
+    h r_k, the residual of the PD row k at u, is taken in flux form, −(F_{k+½} − F_{k−½}) with the
+    flux defect F, on the finite-difference rows away from the patches (where the FD rows hold);
+    directly, h ((A_PD u)_k − f_b(x_k)), on the rows within 2m + 2 nodes of an interface (where the
+    coupling rows hold instead) and within m of an end (where the PD horizon shrinks); zero inside a
+    patch, where the PD rows hold.
     Then F(x) = Σ_{x_k > x} h r_k and e by :func:`profile` on the nodes."""
     n = u.size - 1
     E = np.broadcast_to(np.asarray(E_nodes, dtype=float), u.shape)
@@ -104,6 +124,7 @@ def posterior(u: np.ndarray, E_nodes, fb, h: Fraction, m: int, bc: str, patches,
     inside = np.zeros(n + 1, dtype=bool)
     near = np.zeros(n + 1, dtype=bool)
     w = 2 * m + 2
+    near[1:m + 1] = near[n - m:n] = True          # the PD rows whose horizon shrinks at the ends
     for ka, kb in patches:
         inside[ka:kb + 1] = True
         for k in (ka, kb):
@@ -117,11 +138,8 @@ def posterior(u: np.ndarray, E_nodes, fb, h: Fraction, m: int, bc: str, patches,
     hr[plain] = flux[plain - 1] - flux[plain]
     rows_near = np.flatnonzero(near)
     if rows_near.size:
-        around = np.unique(np.concatenate((rows_near - 1, rows_near)))
-        phi = np.zeros(n)
-        phi[around] = bond_flux(u, E, h, m, around, local=False)
         fbs = np.broadcast_to(np.asarray(fb, dtype=float), u.shape)
-        hr[rows_near] = phi[rows_near - 1] - phi[rows_near] - hf * fbs[rows_near]
+        hr[rows_near] = -hf * (pd_rows(u, E, h, m, rows_near) - fbs[rows_near])
     F = np.concatenate((np.cumsum(hr[:0:-1])[::-1], [0.0]))[:n]     # F_{k+½} = Σ_{j > k} h r_j
     Ehalf = 0.5 * (E[1:] + E[:-1])
     e = np.concatenate(([0.0], np.cumsum(hf * F / Ehalf)))

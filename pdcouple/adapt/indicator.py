@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from fractions import Fraction
+from functools import lru_cache
 
 import numpy as np
 
@@ -55,9 +56,8 @@ class Indicator:
         Es = np.broadcast_to(np.asarray(E_fun(xs), dtype=float), xs.shape).copy()
         sigma = _stress(problem, data, E_expr, f_expr, xs, Es)
         qs = np.minimum(np.minimum(k, n - k), m).astype(float)
-        psi_expr = ind.local_flux_defect(E_expr, f_expr, ind.q, order=4).subs(ind.h, sp.Rational(h.numerator, h.denominator))
-        psi_fun = sp.lambdify((X, ind.sigma, ind.q), psi_expr, "numpy")
-        psi = np.broadcast_to(np.asarray(psi_fun(xs, sigma, qs), dtype=float), xs.shape).copy()
+        psi_fun = _flux_defect_function(E_expr, f_expr)
+        psi = np.broadcast_to(np.asarray(psi_fun(xs, sigma, qs, float(h)), dtype=float), xs.shape).copy()
         psi[qs <= 1] = 0.0
         poly = sp.Poly(f_expr, X) if f_expr.is_polynomial(X) else None
         cubic = poly is not None and poly.degree() <= 1
@@ -69,6 +69,15 @@ class Indicator:
         for ka, kb in patches:
             out &= ~((self.k > ka) & (self.k < kb))
         return out
+
+
+@lru_cache(maxsize=32)
+def _flux_defect_function(E_expr, f_expr):
+    """Ψ_q to h⁴ on the local solution as a numpy function of (x, σ, q, h), derived once per (E, f_b)."""
+    import sympy as sp
+    from pdcouple.symbolic import indicator as ind
+    from pdcouple.symbolic.expressions import x as X
+    return sp.lambdify((X, ind.sigma, ind.q, ind.h), ind.local_flux_defect(E_expr, f_expr, ind.q, order=4), "numpy")
 
 
 def _stress(problem, data, E_expr, f_expr, xs, Es) -> np.ndarray:
