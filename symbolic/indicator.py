@@ -25,10 +25,15 @@ is generated where E varies (extensions §6).
 
 On the local solution the derivatives of u follow from equilibrium (E u′)′ = −f_b and the stress
 σ = E u′: u′ = σ/E and, differentiating, u^(k+1) = −(f_b^(k−1) + Σ_{i≥1} C(k, i) E^(i) u^(k+1−i))/E.
-:func:`local_flux_defect` is Ψ_q written in x and σ for a given E(x) and f_b(x) — the indicator,
-evaluated on the local solution's stress by ``pdcouple.adapt``.
+:func:`local_source` and :func:`local_flux_defect` are D_q and Ψ_q written in x and σ for a given
+E(x) and f_b(x), evaluated on the local solution's stress by ``pdcouple.adapt``.
 
-Main entry points: :func:`row`, :func:`expansion`, :func:`flux_defect`, :func:`local_flux_defect`.
+The indicator is D_q on the local solution (:func:`local_source`): it vanishes exactly for cubics
+with constant E. Its integral over a stretch of rows is a difference of Ψ_q (:func:`local_flux_defect`),
+which is how ``pdcouple.adapt`` integrates it.
+
+Main entry points: :func:`row`, :func:`expansion`, :func:`source`, :func:`flux_defect`,
+:func:`local_source`, :func:`local_flux_defect`.
 """
 from __future__ import annotations
 
@@ -110,11 +115,26 @@ def derivatives_from_stress(E_expr: sp.Expr, f_expr: sp.Expr, count: int) -> lis
     return out
 
 
-def local_flux_defect(E_expr, f_expr, nodes, order: int = 2) -> sp.Expr:
-    """Ψ_q (up to h^order) on the local solution, as an expression in x, σ and h."""
-    psi = flux_defect(order, nodes)
-    used = max([b for b in range(JET) if psi.has(du[b])] + [1])
+def on_local_solution(expr: sp.Expr, E_expr, f_expr) -> sp.Expr:
+    """A polynomial in the jets written in x, σ and h on the local solution: e_a = E^(a)(x) and u_b
+    from :func:`derivatives_from_stress`."""
+    used = max([b for b in range(JET) if expr.has(du[b])] + [1])
     derivs = derivatives_from_stress(sp.sympify(E_expr), sp.sympify(f_expr), used)
     values = {du[b]: derivs[b - 1] for b in range(1, used + 1)}
     values.update({e[a]: sp.diff(E_expr, x, a) for a in range(JET)})
-    return psi.subs(values)
+    return expr.subs(values)
+
+
+def source(order: int = 2, nodes=q) -> sp.Expr:
+    """D_q = L_q − L_1 up to h^order: the indicator, Σ_p h^p · :func:`expansion` terms."""
+    return sp.Add(*[h ** p * term for p, term in expansion(order, nodes).items()])
+
+
+def local_source(E_expr, f_expr, nodes, order: int = 2) -> sp.Expr:
+    """D_q (up to h^order) on the local solution, as an expression in x, σ and h: the indicator."""
+    return on_local_solution(source(order, nodes), E_expr, f_expr)
+
+
+def local_flux_defect(E_expr, f_expr, nodes, order: int = 2) -> sp.Expr:
+    """Ψ_q (up to h^order) on the local solution, as an expression in x, σ and h."""
+    return on_local_solution(flux_defect(order, nodes), E_expr, f_expr)

@@ -41,8 +41,9 @@ def profile(x: np.ndarray, flux: np.ndarray, E: np.ndarray, bc: str) -> np.ndarr
 
 
 def predicted(indicator, patches) -> float:
-    """max |e| from the indicator Ψ on the local solution, zero inside the patches."""
-    flux = np.where(indicator.outside(patches), indicator.psi, 0.0)
+    """max |e| from the indicator's sources outside the patches: F(x_j) = Σ_{i ≥ j} source_i."""
+    src = np.where(indicator.outside(patches), indicator.source, 0.0)
+    flux = np.concatenate((np.cumsum(src[::-1])[::-1], [0.0]))
     return float(np.max(np.abs(profile(indicator.x, flux, indicator.E, indicator.bc))))
 
 
@@ -52,20 +53,21 @@ def _bond_weights(q: int) -> list[float]:
     return [float(w / (L * q * q)) for L, w in enumerate(trapezoid_weights(q), start=1)]
 
 
-def active_cuts(E_nodes, n: int, m: int, cubic_exact: bool) -> np.ndarray:
-    """Sections k + ½ (k = 0..n−1) where the flux defect can be nonzero: everywhere unless the load
-    keeps the solution a cubic where E is constant; then within m + 1 of a change of E_k."""
+def active_rows(E_nodes, n: int, m: int, cubic_exact: bool) -> np.ndarray:
+    """Rows k (1..n−1) where D_q u can be nonzero: all, unless the load keeps the solution a cubic
+    where E is constant; then within m + 1 of a change of E_k."""
     if not cubic_exact:
-        return np.arange(n)
+        return np.arange(1, n)
     if np.ndim(E_nodes) == 0:
         return np.arange(0)
     change = np.flatnonzero(E_nodes[1:] != E_nodes[:-1])
     if change.size == 0:
         return np.arange(0)
-    mark = np.zeros(n + 1, dtype=np.int64)
-    np.add.at(mark, np.maximum(change - m - 1, 0), 1)
+    mark = np.zeros(n + 2, dtype=np.int64)
+    np.add.at(mark, np.maximum(change - m, 1), 1)
     np.add.at(mark, np.minimum(change + m + 2, n), -1)
-    return np.flatnonzero(np.cumsum(mark)[:n] > 0)
+    active = np.flatnonzero(np.cumsum(mark)[:n] > 0)
+    return active[(active >= 1) & (active <= n - 1)]
 
 
 def bond_flux(u: np.ndarray, E: np.ndarray, h: Fraction, m: int, cuts: np.ndarray, local: bool = True) -> np.ndarray:
@@ -111,35 +113,39 @@ def pd_rows(u: np.ndarray, E: np.ndarray, h: Fraction, m: int, rows: np.ndarray)
 def posterior(u: np.ndarray, E_nodes, fb, h: Fraction, m: int, bc: str, patches, cubic_exact: bool) -> tuple:
     """(max |e|, e at the nodes) from the coupled solution u on the grid nodes.
 
-    h r_k, the residual of the PD row k at u, is taken in flux form, −(F_{k+½} − F_{k−½}) with the
-    flux defect F, on the finite-difference rows away from the patches (where the FD rows hold);
-    directly, h ((A_PD u)_k − f_b(x_k)), on the rows within 2m + 2 nodes of an interface (where the
-    coupling rows hold instead) and within m of an end (where the PD horizon shrinks); zero inside a
-    patch, where the PD rows hold.
-    Then F(x) = Σ_{x_k > x} h r_k and e by :func:`profile` on the nodes."""
+    h r_k = h ((A_PD u)_k − f_b(x_k)), the residual of the PD row k at u, is taken in flux form where
+    the horizon is m: Ψ_{k−½} − Ψ_{k+½} with the flux defect Ψ on the finite-difference rows away
+    from the patches (there the FD rows hold), Φ_{k−½} − Φ_{k+½} − h f_b(x_k) with the PD flux Φ on
+    the rows within 2m + 2 nodes of an interface (there the coupling rows hold instead); directly
+    on the rows within m of an end (the horizon shrinks); zero inside a patch, where the PD rows
+    hold, and on the rows where D_q u vanishes identically (:func:`active_rows`). Sums of flux
+    differences telescope, so the rounding of u does not pile up over many rows. Then
+    F_{k+½} = Σ_{j > k} h r_j and e by the local Green's function (module docstring)."""
     n = u.size - 1
     E = np.broadcast_to(np.asarray(E_nodes, dtype=float), u.shape)
+    fbs = np.broadcast_to(np.asarray(fb, dtype=float), u.shape)
     hf = float(h)
     hr = np.zeros(n + 1)
     inside = np.zeros(n + 1, dtype=bool)
     near = np.zeros(n + 1, dtype=bool)
+    ends = np.zeros(n + 1, dtype=bool)
+    ends[1:m + 1] = ends[n - m:n] = True
     w = 2 * m + 2
-    near[1:m + 1] = near[n - m:n] = True          # the PD rows whose horizon shrinks at the ends
     for ka, kb in patches:
         inside[ka:kb + 1] = True
         for k in (ka, kb):
             near[max(1, k - w):min(n, k + w + 1)] = True
-    cuts = active_cuts(E_nodes, n, m, cubic_exact)
-    cuts = cuts[~(inside[cuts] & inside[cuts + 1]) & ~near[cuts] & ~near[cuts + 1]]
-    flux = np.zeros(n)
-    flux[cuts] = bond_flux(u, E, h, m, cuts)
-    rows = np.arange(1, n)
-    plain = rows[~near[rows]]
-    hr[plain] = flux[plain - 1] - flux[plain]
-    rows_near = np.flatnonzero(near)
-    if rows_near.size:
-        fbs = np.broadcast_to(np.asarray(fb, dtype=float), u.shape)
-        hr[rows_near] = -hf * (pd_rows(u, E, h, m, rows_near) - fbs[rows_near])
+    near &= ~ends
+    active = np.zeros(n + 1, dtype=bool)
+    active[active_rows(E_nodes, n, m, cubic_exact)] = True
+    plain = np.flatnonzero(active & ~inside & ~near & ~ends)
+    _flux_rows(hr, plain, bond_flux, u, E, h, m, local=True)
+    coupled = np.flatnonzero(near)
+    _flux_rows(hr, coupled, bond_flux, u, E, h, m, local=False)
+    hr[coupled] -= hf * fbs[coupled]
+    edge = np.flatnonzero(ends & (active | near | inside))
+    if edge.size:
+        hr[edge] = hf * (pd_rows(u, E, h, m, edge) - fbs[edge])
     F = np.concatenate((np.cumsum(hr[:0:-1])[::-1], [0.0]))[:n]     # F_{k+½} = Σ_{j > k} h r_j
     Ehalf = 0.5 * (E[1:] + E[:-1])
     e = np.concatenate(([0.0], np.cumsum(hf * F / Ehalf)))
@@ -147,3 +153,13 @@ def posterior(u: np.ndarray, E_nodes, fb, h: Fraction, m: int, bc: str, patches,
         c = np.concatenate(([0.0], np.cumsum(hf / Ehalf)))
         e = e - c * (e[-1] / c[-1])
     return float(np.max(np.abs(e))), e
+
+
+def _flux_rows(hr: np.ndarray, rows: np.ndarray, flux, u, E, h, m: int, local: bool) -> None:
+    """hr[k] = G_{k−½} − G_{k+½} on the rows, G the flux (defect when ``local``) at their sections."""
+    if not rows.size:
+        return
+    cuts = np.unique(np.concatenate((rows - 1, rows)))
+    values = np.zeros(u.size - 1)
+    values[cuts] = flux(u, E, h, m, cuts, local=local)
+    hr[rows] = values[rows - 1] - values[rows]

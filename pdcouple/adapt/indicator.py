@@ -7,10 +7,12 @@ determinate, and from one quadrature where it is not (extensions §2, §6):
 * given load, mixed: σ(x) = g + ∫_x^ℓ f_b;
 * given load, Dirichlet: σ(x) = σ₀ − ∫_0^x f_b with σ₀ fixed by u(ℓ) = ∫_0^ℓ σ/E = 0.
 
-Ψ_q(x) of ``symbolic.indicator.local_flux_defect`` (to h⁴, with the node horizon q = min(k, n − k,
-m) of the PD model) is evaluated on a sample grid of grid nodes: every node for small bars, every
-s-th one for large ones (Ψ varies on the scale of E, not of h), so that the placement search costs
-the same at 10³ and at 10⁶ unknowns. Entry point: :class:`Indicator`.
+The indicator η = D_q(x) of ``symbolic.indicator.local_source`` (to h⁴, with the node horizon
+q = min(k, n − k, m) of the PD model) and the flux defect Ψ_m are evaluated on a sample grid of
+grid nodes: every node for small bars, every s-th one for large ones (they vary on the scale of E,
+not of h), so that the placement search costs the same at 10³ and at 10⁶ unknowns. Between two
+samples the rows' sources add up to a difference of Ψ_m (D = −dΨ/dx), which no sampling spoils.
+Entry point: :class:`Indicator`.
 """
 from __future__ import annotations
 
@@ -25,13 +27,18 @@ SAMPLES = 16384          # sample intervals at most
 
 @dataclass
 class Indicator:
-    """Ψ on the sample nodes ``k`` (grid indices), x = k h, with E and σ there."""
+    """The indicator η = D_q and the flux defect Ψ_m on the sample nodes ``k`` (grid indices),
+    x = k h, with E and σ there; ``source[j]`` = Σ h D_k over the rows k_j < k ≤ k_{j+1} of the
+    sample interval j (a difference of Ψ_m where the PD horizon is m at both ends of the interval,
+    the trapezoid of η near the ends of the bar, where it shrinks)."""
 
     k: np.ndarray
     x: np.ndarray
     E: np.ndarray
     sigma: np.ndarray
+    eta: np.ndarray
     psi: np.ndarray
+    source: np.ndarray
     h: Fraction
     n: int
     m: int
@@ -56,28 +63,57 @@ class Indicator:
         Es = np.broadcast_to(np.asarray(E_fun(xs), dtype=float), xs.shape).copy()
         sigma = _stress(problem, data, E_expr, f_expr, xs, Es)
         qs = np.minimum(np.minimum(k, n - k), m).astype(float)
-        psi_fun = _flux_defect_function(E_expr, f_expr)
-        psi = np.broadcast_to(np.asarray(psi_fun(xs, sigma, qs, float(h)), dtype=float), xs.shape).copy()
-        psi[qs <= 1] = 0.0
+        eta_fun, psi_fun = _functions(E_expr, f_expr)
+        eta = np.broadcast_to(np.asarray(eta_fun(xs, sigma, qs, float(h)), dtype=float), xs.shape).copy()
+        psi = np.broadcast_to(np.asarray(psi_fun(xs, sigma, float(m), float(h)), dtype=float), xs.shape).copy()
+        eta[qs <= 1] = 0.0
+        interior = _interior(k, n, m)
+        src = np.where(interior, psi[:-1] - psi[1:], np.diff(xs) * (eta[1:] + eta[:-1]) / 2)
         poly = sp.Poly(f_expr, X) if f_expr.is_polynomial(X) else None
         cubic = poly is not None and poly.degree() <= 1
-        return cls(k, xs, Es, sigma, psi, h, n, m, problem.bc, cubic)
+        return cls(k, xs, Es, sigma, eta, psi, src, h, n, m, problem.bc, cubic)
+
+    def sharpened(self, u: np.ndarray, E_nodes) -> "Indicator":
+        """The same samples with the sources of a solution u on the grid, discrete instead of Taylor:
+        differences of the discrete flux defect (``pdcouple.adapt.estimate.bond_flux``) at the
+        sections k_j + ½, and the PD rows themselves near the ends. No truncation, so they stay
+        right where δ is not small against the scale on which E varies."""
+        from dataclasses import replace
+        from .estimate import bond_flux, pd_rows
+        E = np.broadcast_to(np.asarray(E_nodes, dtype=float), u.shape)
+        cuts = np.minimum(self.k, self.n - 1)
+        psi = bond_flux(u, E, self.h, self.m, cuts)
+        interior = _interior(self.k, self.n, self.m)
+        src = np.where(interior, psi[:-1] - psi[1:], 0.0)
+        for j in np.flatnonzero(~interior):
+            rows = np.arange(self.k[j] + 1, min(self.k[j + 1] + 1, self.n))
+            if rows.size:
+                d = pd_rows(u, E, self.h, self.m, rows) - pd_rows(u, E, self.h, 1, rows)
+                src[j] = float(self.h) * float(np.sum(d))
+        return replace(self, psi=psi, source=src)
 
     def outside(self, patches) -> np.ndarray:
-        """Mask of the samples where the coupled model uses FD rows (outside every open patch)."""
-        out = np.ones(self.k.size, dtype=bool)
+        """Mask of the sample intervals where the coupled model uses FD rows (outside every patch)."""
+        out = np.ones(self.k.size - 1, dtype=bool)
         for ka, kb in patches:
-            out &= ~((self.k > ka) & (self.k < kb))
+            out &= (self.k[1:] <= ka) | (self.k[:-1] >= kb)
         return out
 
 
+def _interior(k: np.ndarray, n: int, m: int) -> np.ndarray:
+    """Sample intervals whose rows all have the full horizon m (no end of the bar within m)."""
+    return (k[:-1] >= m) & (k[1:] <= n - m - 1)
+
+
 @lru_cache(maxsize=32)
-def _flux_defect_function(E_expr, f_expr):
-    """Ψ_q to h⁴ on the local solution as a numpy function of (x, σ, q, h), derived once per (E, f_b)."""
+def _functions(E_expr, f_expr):
+    """D_q and Ψ_q to h⁴ on the local solution as numpy functions of (x, σ, q, h), derived once per (E, f_b)."""
     import sympy as sp
     from pdcouple.symbolic import indicator as ind
     from pdcouple.symbolic.expressions import x as X
-    return sp.lambdify((X, ind.sigma, ind.q, ind.h), ind.local_flux_defect(E_expr, f_expr, ind.q, order=4), "numpy")
+    args = (X, ind.sigma, ind.q, ind.h)
+    return (sp.lambdify(args, ind.local_source(E_expr, f_expr, ind.q, order=4), "numpy"),
+            sp.lambdify(args, ind.local_flux_defect(E_expr, f_expr, ind.q, order=4), "numpy"))
 
 
 def _stress(problem, data, E_expr, f_expr, xs, Es) -> np.ndarray:

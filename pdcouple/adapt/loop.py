@@ -120,29 +120,57 @@ def adapt(problem: model.Problem, method: str, delta, m: int, tol: float, varian
     data = nodal_data(base, h, n, options)
     timings["indicator"] = time.perf_counter() - t0
     budget = tol / SAFETY
-    scale, iterations, best, seen = 1.0, [], None, {}
-    placement, pred = place(indicator, budget, rules)
+    iterations, seen = [], {}
+    clock = {"solves": 0.0, "estimates": 0.0}
+
+    def evaluate(placement):
+        """The posterior estimate of a placement (one coupled solve, remembered)."""
+        if placement not in seen:
+            t1 = time.perf_counter()
+            u = coupled_solution(_problem_with(base, _fractions(placement, h)), disc, options, data)
+            t2 = time.perf_counter()
+            est, profile = posterior(u, data.E, data.fb, h, disc.m, problem.bc, placement, indicator.cubic_exact)
+            clock["solves"] += t2 - t1
+            clock["estimates"] += time.perf_counter() - t2
+            seen[placement] = (est, u, profile)
+            iterations.append({"patches": [[str(a), str(b)] for a, b in _fractions(placement, h)],
+                               "predicted_error": predicted(indicator, placement), "estimated_error": est})
+        return seen[placement][0]
+
+    first, _ = place(indicator, budget, rules)
+    widest = place(indicator, 0.0, rules)[0]
     timings["placement"] = time.perf_counter() - t0 - timings["indicator"]
-    solve_time = estimate_time = 0.0
-    for _ in range(MAX_ITERATIONS):
-        if placement in seen:
+    best = first if evaluate(first) <= budget else None
+    source = indicator.sharpened(seen[first][1], data.E)
+    pred = predicted(source, first)
+    scale = seen[first][0] / pred if pred > 0 and seen[first][0] > 0 else 1.0
+    low, high = (None, scale) if best is not None else (scale, None)
+    for _ in range(4 * MAX_ITERATIONS):
+        if len(seen) >= MAX_ITERATIONS:
             break
-        t1 = time.perf_counter()
-        trial = _problem_with(base, _fractions(placement, h))
-        u = coupled_solution(trial, disc, options, data)
-        t2 = time.perf_counter()
-        est, profile = posterior(u, data.E, data.fb, h, disc.m, problem.bc, placement, indicator.cubic_exact)
-        pred = predicted(indicator, placement)
-        estimate_time += time.perf_counter() - t2
-        solve_time += t2 - t1
-        seen[placement] = (est, u, profile)
-        iterations.append({"patches": [[str(a), str(b)] for a, b in _fractions(placement, h)],
-                           "predicted_error": pred, "estimated_error": est})
-        if est <= budget and (best is None or length(placement) < length(best)):
-            best = placement
-        if pred > 0 and est > 0:
-            scale = est / pred
-        placement, _ = place(indicator, budget / scale, rules)
+        if low is None:
+            scale = high / 4                    # met: try for shorter patches
+        elif high is None:
+            scale = low * 4                     # not met: grow
+        elif high / low < 1.05:
+            break
+        else:
+            scale = (low * high) ** 0.5
+        trial, _ = place(source, budget / scale, rules)
+        if trial not in seen and best is not None and length(trial) >= 0.9 * length(best):
+            if low is None:
+                break                           # no shorter placement worth a solve
+            high = scale                        # no shorter than the best: look below this scale
+            continue
+        if evaluate(trial) <= budget:
+            if best is None or length(trial) < length(best):
+                best = trial
+            high = scale if high is None else min(high, scale)
+        else:
+            low = scale if low is None else max(low, scale)
+        if trial == widest and seen[trial][0] > budget:
+            break                               # even the widest placement does not meet it
+    solve_time, estimate_time = clock["solves"], clock["estimates"]
     timings.update(solves=solve_time, estimates=estimate_time)
     met = best is not None
     chosen = best if met else min(seen, key=lambda p: seen[p][0])

@@ -4,8 +4,8 @@ A placement is a tuple of patches (k_a, k_b) in grid indices. :class:`Rules` rea
 layout (``symbolic.sizes.size_rules``) the least distance of a patch from each end, the least patch
 length and the least gap between two patches (2δ + h and more, extensions §3), in grid spacings.
 
-:func:`place` searches the one-parameter family of the super-level sets {|Ψ|/E > t} of the
-indicator (``pdcouple.adapt.indicator``): each set is closed up to the rules (intervals too close
+:func:`place` searches the one-parameter family of the super-level sets {|η|/E > t} of the
+indicator's sources (``pdcouple.adapt.indicator``): each set is closed up to the rules (intervals too close
 merged, too short grown, kept off the ends) and the largest t whose placement meets the budget is
 found by bisection in log t; then each end is moved inwards, one at a time, as long as the budget
 still holds. The predicted error is the a priori estimate of ``pdcouple.adapt.estimate``.
@@ -62,19 +62,20 @@ def close(intervals, rules: Rules, n: int):
     return tuple(out)
 
 
+def density(indicator) -> np.ndarray:
+    """|source| / (E Δx) on each sample interval: how much error a unit length left local makes."""
+    E = (indicator.E[1:] + indicator.E[:-1]) / 2
+    return np.abs(indicator.source) / (E * np.diff(indicator.x))
+
+
 def level_set(indicator, t: float, rules: Rules):
-    """The valid placement covering {|Ψ|/E > t} on the sample grid, ends rounded outwards."""
-    density = np.abs(indicator.psi) / indicator.E
-    above = density > t
+    """The valid placement covering the sample intervals of density > t, ends rounded outwards."""
+    above = density(indicator) > t
     if not above.any():
         return ()
     edges = np.flatnonzero(np.diff(np.concatenate(([0], above.view(np.int8), [0]))))
     k = indicator.k
-    intervals = []
-    for s, e in zip(edges[::2].tolist(), edges[1::2].tolist()):
-        a = int(k[max(s - 1, 0)])
-        b = int(k[min(e, k.size - 1)])
-        intervals.append((a, b))
+    intervals = [(int(k[s]), int(k[e])) for s, e in zip(edges[::2].tolist(), edges[1::2].tolist())]
     return close(intervals, rules, indicator.n)
 
 
@@ -107,8 +108,8 @@ def place(indicator, budget: float, rules: Rules):
     (widest valid placement, its predicted error) when none does (then the error exceeds the budget)."""
     if predicted(indicator, ()) <= budget:
         return (), predicted(indicator, ())
-    density = np.abs(indicator.psi) / indicator.E
-    positive = density[density > 0]
+    rho = density(indicator)
+    positive = rho[rho > 0]
     widest = close([(rules.left, indicator.n - rules.right)], rules, indicator.n)
     if widest is None or positive.size == 0:
         return widest or (), predicted(indicator, widest or ())
