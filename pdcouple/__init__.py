@@ -1,12 +1,12 @@
 """pdcouple: the reference toolkit for verifying local–nonlocal coupling on a 1D bar.
 
 The public API (:mod:`pdcouple.api`) mirrors the command line: :func:`case`, :func:`solve`,
-:func:`vmax`, :func:`run_scene`, :func:`kernel_source`. Importing the package is light; each
+:func:`vmax`, :func:`run_scene`, :func:`kernel_source`, :func:`place_patches`. Importing the package is light; each
 function loads numpy, scipy or sympy when it runs.
 """
 from .symbolic.errors import InputError
 
-__all__ = ["InputError", "case", "solve", "vmax", "run_scene", "kernel_source"]
+__all__ = ["InputError", "case", "solve", "vmax", "run_scene", "kernel_source", "place_patches"]
 
 
 def __getattr__(name):

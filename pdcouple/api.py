@@ -11,6 +11,9 @@
 * :func:`vmax` — the closed-form modeling error v(x), v_max, x_max (section 3.2), as ``pdcouple vmax``.
 * :func:`run_scene` — run a scene file; {output name: records}, as ``pdcouple run --json``.
 * :func:`kernel_source` — the generated assembly module of a method, as ``pdcouple codegen show``.
+* :func:`place_patches` — patches placed to a tolerance on ‖u_CM − u_PD‖∞, as ``pdcouple adapt``:
+  an :class:`~pdcouple.adapt.loop.Adapted` (``patches``, ``estimated_error``, ``true_error`` with
+  ``verify=True``, ``record()`` the JSON object of the command).
 """
 from __future__ import annotations
 
@@ -66,3 +69,17 @@ def kernel_source(*, method, bc="mixed", m=2, variant="text") -> str:
     from pdcouple.symbolic.codegen import check_generation, generate
     check_generation(method, int(m), "m")
     return generate(method, bc, int(m), variant)
+
+
+@_api
+def place_patches(*, method="MSCM", delta, m, tol, length=3, bc="mixed", E=1, solution=None, body_force=None,
+                  traction=None, variant=None, verify=False):
+    """Adapt the patches of ``method`` to ``tol`` (docs/adaptivity.md); keywords as :func:`case`."""
+    from .adapt.cli import parse_tol
+    from .adapt.loop import adapt
+    from .loads import problem_data
+    from .model import make_problem
+    problem = make_problem(length=length, bc=bc, E=E, solution=solution, a=None, b=None, patches=(),
+                           body_force=body_force, traction=traction)
+    problem_data(problem, "float64")
+    return adapt(problem, method, delta, m, parse_tol(tol), variant=variant, verify=verify)

@@ -1,7 +1,8 @@
 """The lazy product graph behind both front ends: a scene's outputs pull only what they need.
 
 Every intermediate result is a *product* named by a :class:`~pdcouple.products.Key`; its kind
-(registered in :mod:`pdcouple.kinds`, :mod:`pdcouple.figures` and :mod:`pdcouple.dynamics.kinds`)
+(registered in :mod:`pdcouple.kinds`, :mod:`pdcouple.figures`, :mod:`pdcouple.dynamics.kinds` and
+:mod:`pdcouple.adapt.kinds`)
 says what it needs and how it is made. :data:`OUTPUTS` maps each output a scene may ask for to
 the keys it needs directly; :meth:`Runner.plan` closes that set under the kinds' needs in
 dependency order, so a run
@@ -17,6 +18,7 @@ import sys
 import time
 
 from . import figures, kinds, stiffness  # noqa: F401  (register their product kinds)
+from .adapt import kinds as adapt_kinds
 from .dynamics import kinds as dynamics_kinds  # noqa: F401
 from .products import REGISTRY, Context, Key, key
 
@@ -76,6 +78,8 @@ OUTPUTS = {
     "spacetime": _waves("spacetime"),
     "stiffness_drop": lambda s, ctx: [key("stiffness_study", bc=p.bc, delta=d, m=m)
                                       for p in s.problems for d in s.deltas for m in s.ms],
+    "adapt": adapt_kinds.keys("adapt"),
+    "adapt_figure": adapt_kinds.keys("adapt_figure"),
 } | {name: (lambda s, ctx, name=name: [key("figure", name=name)]) for name in figures.FIGURES}
 
 

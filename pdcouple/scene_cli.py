@@ -5,10 +5,11 @@ otherwise Markdown tables (Table 1–3 in the paper's layout when Δ_max, v_max 
 for). ``--out DIR`` writes ``SCENE.json``, ``SCENE_NAME.md`` and ``SCENE_NAME.csv`` per table output
 (SCENE is the file's stem, ``SCENE_table.md`` the Table 1–3 layout) and ``FIG.png`` / ``FIG.pdf``
 per figure (``spacetime_METHOD_deltaD_mM.png`` / ``.pdf`` per simulation of the output
-``spacetime``), through :func:`pdcouple.publish.publish` only after the whole run succeeded (staged,
+``spacetime``, ``adapt_METHOD[_VARIANT]_BC.png`` / ``.pdf`` per run of the output ``adapt_figure``), through :func:`pdcouple.publish.publish` only after the whole run succeeded (staged,
 checked, rolled back on failure: a failed run leaves no partial result). Figures are drawn only
 when they are written. Errors are :class:`~pdcouple.symbolic.errors.InputError` (one line, exit
-status 2, printed by the CLI).
+status 2, printed by the CLI); a scene whose ``adapt`` tolerance cannot be met exits 3 with the
+reason on stderr, its results written, as ``pdcouple adapt`` does.
 """
 from __future__ import annotations
 
@@ -26,6 +27,8 @@ from .records import case_record, check_finite, fmt, markdown, validity_note
 from .scenes import load_scene
 from .stiffness import markdown_table as stiffness_table
 from .vocabulary import FIGURES
+
+DRAWN = ("spacetime", "adapt_figure")      # one figure per product, each with its own file stem
 
 
 def _num(value):
@@ -56,9 +59,9 @@ def _record(runner, name: str, k, value) -> dict:
                                    "x_max": _num(value.x_max)})
     if name == "generated_code":
         return rec | {"source": value}
-    if name in FIGURES or name == "spacetime":
+    if name in FIGURES or name in DRAWN:
         return rec | {"files": []}
-    if name == "reflection":             # exactly a line of `pdcouple reflect --json`
+    if name in ("reflection", "adapt"):  # exactly a line of `pdcouple reflect --json`, `pdcouple adapt --json`
         return check_finite(dict(value))
     return check_finite(rec | value)
 
@@ -133,7 +136,10 @@ def markdown_sections(scene, results: dict) -> dict[str, str]:
             out[name] = stiffness_table(records)
         elif name in ("energy", "reflection"):
             out[name] = _wave_table(name, records)
-        elif name in FIGURES or name == "spacetime":
+        elif name == "adapt":
+            from .adapt.kinds import markdown_table as adapt_table
+            out[name] = adapt_table(records)
+        elif name in FIGURES or name in DRAWN:
             files = [f for r in records for f in r["files"]]
             out[name] = f"{name}: " + (", ".join(files) if files else "not drawn (use --out DIR to write PNG and PDF)")
         else:
@@ -176,6 +182,13 @@ def _csv(records: list[dict]) -> str:
     return buffer.getvalue()
 
 
+def _csv_records(name: str, records: list[dict]) -> list[dict]:
+    if name == "adapt":
+        from .adapt.kinds import csv_records
+        return csv_records(records)
+    return records
+
+
 def run_scene(path: str, progress: bool = False) -> tuple:
     """Load and run a scene: (scene, runner, {output: records}); figures are drawn on demand (``.render()``)."""
     return run_loaded(load_scene(path), progress)
@@ -204,7 +217,7 @@ def run_scene_command(args) -> int:
                 for kind in ("png", "pdf"):
                     files[f"{name}.{kind}"] = drawn[kind]
                 results[name][0]["files"] = [str(Path(args.out) / f"{name}.{kind}") for kind in ("png", "pdf")]
-            if name == "spacetime":
+            if name in DRAWN:
                 for rec, k in zip(results[name], runner.requested[name]):
                     figure = runner.values[k]
                     drawn = figure.render()
@@ -212,11 +225,11 @@ def run_scene_command(args) -> int:
                         files[f"{figure.stem}.{kind}"] = drawn[kind]
                     rec["files"] = [str(Path(args.out) / f"{figure.stem}.{kind}") for kind in ("png", "pdf")]
         for name, text in markdown_sections(scene, results).items():
-            if name not in FIGURES and name != "spacetime":
+            if name not in FIGURES and name not in DRAWN:
                 files[f"{stem}_{name}.md"] = (text + "\n").encode()
         for name, records in results.items():
-            if name not in FIGURES and name not in ("generated_code", "spacetime"):
-                files[f"{stem}_{name}.csv"] = _csv(records).encode()
+            if name not in FIGURES and name not in DRAWN and name != "generated_code":
+                files[f"{stem}_{name}.csv"] = _csv(_csv_records(name, records)).encode()
         for rec in results.get("generated_code", []):
             variant = f"_{rec['variant']}" if rec["variant"] else ""
             files[f"{rec['method'].lower()}{variant}_{rec['bc']}_m{rec['m']}.py"] = rec["source"].encode()
@@ -230,4 +243,7 @@ def run_scene_command(args) -> int:
         print(json.dumps(document, allow_nan=False))
     elif not args.quiet or not args.out:
         print("\n\n".join(markdown_sections(scene, results).values()))
-    return 0
+    from .adapt.kinds import unmet
+    for reason in unmet(runner):
+        print(f"pdcouple: {Path(scene.path).name}: {reason}", file=sys.stderr)
+    return 3 if unmet(runner) else 0

@@ -12,7 +12,9 @@ checked with :func:`pdcouple.model.geometry` for every combination the scene ask
 (:mod:`pdcouple.symbolic.vocabulary`): ``right`` is ``neumann`` (alias of ``mixed``) or
 ``dirichlet``; ``[methods] variant`` (alias ``mscm_variant``) is a variant, the rule ``paper`` or
 a table by m; ``use`` may include ``FDM``. ``[dynamics]`` (waves, docs/dynamics.md) is read by
-:mod:`pdcouple.dynamics.section`; a scene asking only for its outputs needs no ``[load]``.
+:mod:`pdcouple.dynamics.section`; a scene asking only for its outputs needs no ``[load]``. ``[adapt]``
+(docs/adaptivity.md) is read by :mod:`pdcouple.adapt.section`: a scene asking for its outputs gives
+no patches, adapt places them.
 """
 from __future__ import annotations
 
@@ -27,6 +29,7 @@ from pdcouple.symbolic.numbers import fraction_str
 from . import model
 from . import stiffness
 from .scene_reading import Checker, read, show
+from .adapt import section as adapt_section
 from .dynamics import section as dyn_section
 from .vocabulary import FIELDS, OUTPUTS, field_of
 
@@ -51,6 +54,7 @@ SCHEMA = {
     "conditioning": {"dense_max": ("int", False), "m": ("int_list", False)},
     "dynamics": {k: ("checked in pdcouple.dynamics.section", False) for k in dyn_section.KEYS},
     "stiffness": {k: ("checked in pdcouple.stiffness", False) for k in stiffness.KEYS},
+    "adapt": {k: ("checked in pdcouple.adapt.section", False) for k in adapt_section.KEYS},
 }
 
 
@@ -74,6 +78,7 @@ class Scene:
     dense_max: int = 3000
     conditioning_ms: tuple[int, ...] = ()
     dynamics: dyn_section.Dynamics = dyn_section.Dynamics()
+    adapt: adapt_section.Adapt = adapt_section.Adapt()
     raw: dict = field(default_factory=dict, compare=False, hash=False, repr=False)
 
     @property
@@ -305,7 +310,12 @@ def load_scene(path: str | Path) -> Scene:
     if length <= 0:
         check.fail("bar", "length", bar.get("length"), "must be positive")
     E = _modulus(check, bar.get("E", "1"), length)
-    patches = _patches(check, nonlocal_, length)
+    wants = check.listed("output", "want", data["output"]["want"],
+                         lambda s, k, v: check.choice(s, k, v, OUTPUTS), strict=True)
+    adapting = adapt_section.asked(wants)
+    if adapting:
+        adapt_section.refuse_patches(check, nonlocal_)
+    patches = () if adapting else _patches(check, nonlocal_, length)
     deltas = check.listed("nonlocal", "delta", nonlocal_["delta"], check.rational)
     if any(d <= 0 for d in deltas):
         check.fail("nonlocal", "delta", nonlocal_["delta"], "must be positive")
@@ -313,8 +323,6 @@ def load_scene(path: str | Path) -> Scene:
     rights = check.listed("boundary", "right", data["boundary"]["right"],
                           lambda s, k, v: check.choice(s, k, v, tuple(BC_NAMES)))
     bcs = list(dict.fromkeys(BC_NAMES[r] for r in rights))
-    wants = check.listed("output", "want", data["output"]["want"],
-                         lambda s, k, v: check.choice(s, k, v, OUTPUTS), strict=True)
     if load:
         pairs = _solutions(check, load, bcs, E, length)
     elif set(wants) <= set(dyn_section.OUTPUTS):    # free waves: the load is not used
@@ -351,13 +359,18 @@ def load_scene(path: str | Path) -> Scene:
                   kappa_c=_kappa_values(check, kappa), kappa_methods=tuple(dict.fromkeys(kappa_methods)),
                   dense_max=check.integer("conditioning", "dense_max", cond.get("dense_max", 3000)),
                   conditioning_ms=tuple(check.listed("conditioning", "m", cond.get("m", ms), check.integer)),
-                  dynamics=dyn_section.parse_section(check, data.get("dynamics", {})), raw=data)
+                  dynamics=dyn_section.parse_section(check, data.get("dynamics", {})),
+                  adapt=adapt_section.parse_section(check, data.get("adapt", {})), raw=data)
     if fixed_m not in scene.ms:
         check.fail("study", "fixed_m", fixed_m, f"must be one of [nonlocal] m = {show(list(scene.ms))}")
     if fixed_delta not in scene.deltas:
         check.fail("study", "fixed_delta", study.get("fixed_delta"),
                    f"must be one of [nonlocal] delta = {show([fraction_str(d) for d in scene.deltas])}")
-    _check_geometry(check, scene)
+    if adapting:
+        adapt_section.check_scene(check, scene)
+    else:
+        _check_geometry(check, scene)
     dyn_section.check_scene(check, scene, scene.dynamics)
-    stiffness.parse_section(scene, data.get("stiffness", {}))
+    if not adapting:      # the stiffness drop sits in the scene's patch; an adapt scene gives none
+        stiffness.parse_section(scene, data.get("stiffness", {}))
     return scene

@@ -86,3 +86,14 @@ def test_bad_input_is_one_line_exit_2(capsys, args, flag):
     assert code == 2 and out == ""
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"pdcouple: error: {flag}"), lines
+
+
+def test_the_api_gives_the_command_s_record(capsys):
+    import pdcouple
+    code, out, _ = _run(capsys, *BASE, "--method=VHCM", "--tol=1e-5", "--json")
+    rec = json.loads(out)
+    result = pdcouple.place_patches(method="VHCM", E=DEFECT, body_force="0", traction=1, delta="1/16", m=4, tol=1e-5)
+    api = result.record()
+    assert api["patches"] == rec["patches"] and api["estimated_error"] == rec["estimated_error"]
+    with pytest.raises(pdcouple.InputError, match="^tol"):
+        pdcouple.place_patches(method="VHCM", delta="1/16", m=4, tol="-1")

@@ -60,6 +60,11 @@ class Adapted:
     verified: bool = False
     history: list = field(default_factory=list)
 
+    def record(self) -> dict:
+        """The JSON object of ``pdcouple adapt`` (:func:`pdcouple.adapt.cli.record`)."""
+        from .cli import record
+        return record(self)
+
     @property
     def nonlocal_fraction(self) -> float:
         return float(sum(b - a for a, b in self.patches) / self.problem.length)
