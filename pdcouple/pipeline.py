@@ -59,10 +59,15 @@ def _factor_and_solve(system, options: SolverOptions, keep_factors: bool, need_s
     return None, solve(system, progress=progress)
 
 
-def solve_on_grid(problem: Problem, disc: Discretization, options: SolverOptions, data: NodalData) -> np.ndarray:
-    """The method's float solution on the grid nodes (no Δ), from nodal data already built."""
+def solve_on_grid(problem: Problem, disc: Discretization, options: SolverOptions, data: NodalData,
+                  refine_steps: int = 0) -> np.ndarray:
+    """The method's float solution on the grid nodes (no Δ), from nodal data already built; with
+    ``refine_steps`` of float64 iterative refinement (numeric.solve.solve_refined_float)."""
+    from pdcouple.numeric.solve import solve_refined_float
     geo = geometry(problem, disc, options)
     system = _assemble(problem, disc, geo, data, options)
+    if refine_steps:
+        return system.to_grid(solve_refined_float(system, refine_steps))
     _, x = _factor_and_solve(system, options, keep_factors=False, need_solution=True)
     return system.to_grid(x)
 

@@ -25,6 +25,7 @@ and E constant there) and the difference between the local and nonlocal Green's 
 from __future__ import annotations
 
 from fractions import Fraction
+from functools import lru_cache
 
 import numpy as np
 
@@ -47,10 +48,11 @@ def predicted(indicator, patches) -> float:
     return float(np.max(np.abs(profile(indicator.x, flux, indicator.E, indicator.bc))))
 
 
-def _bond_weights(q: int) -> list[float]:
+@lru_cache(maxsize=None)
+def _bond_weights(q: int) -> tuple[float, ...]:
     """ω_L / (L q²) in units of 1/h for L = 1..q, from the trapezoid weights of symbolic.stencils."""
     from pdcouple.symbolic.stencils import trapezoid_weights
-    return [float(w / (L * q * q)) for L, w in enumerate(trapezoid_weights(q), start=1)]
+    return tuple(float(w / (L * q * q)) for L, w in enumerate(trapezoid_weights(q), start=1))
 
 
 def active_rows(E_nodes, n: int, m: int, cubic_exact: bool) -> np.ndarray:
@@ -71,24 +73,50 @@ def active_rows(E_nodes, n: int, m: int, cubic_exact: bool) -> np.ndarray:
 
 
 def bond_flux(u: np.ndarray, E: np.ndarray, h: Fraction, m: int, cuts: np.ndarray, local: bool = True) -> np.ndarray:
-    """The PD flux Φ_{k+½} of horizon min(m, k + 1, n − k) at the given cuts (module docstring),
-    minus the FD flux E_{k+½}(u_{k+1} − u_k)/h when ``local`` (then the flux defect F)."""
+    """The PD flux Φ_{k+½} of horizon min(m, k + 1, n − k) at the given (sorted) cuts (module
+    docstring), minus the FD flux E_{k+½}(u_{k+1} − u_k)/h when ``local`` (then the flux defect).
+    Runs of consecutive cuts go by slices (for each bond length L the bond terms
+    (E_i + E_{i+L})(u_{i+L} − u_i) once, then the L of them that cross each section); scattered cuts
+    (a sample grid) by gathering."""
     n = u.size - 1
     out = np.zeros(cuts.size)
-    for q in range(1, m + 1):
-        here = np.minimum(np.minimum(cuts + 1, n - cuts), m) == q
-        if not here.any():
-            continue
-        k = cuts[here]
-        total = np.zeros(k.size)
+    if not cuts.size:
+        return out
+    qs = np.minimum(np.minimum(cuts + 1, n - cuts), m)
+    breaks = np.flatnonzero((np.diff(cuts) != 1) | (np.diff(qs) != 0)) + 1
+    if breaks.size > cuts.size // 64:
+        for q in np.unique(qs).tolist():
+            here = qs == q
+            out[here] = _gathered(u, E, cuts[here], int(q), local) / float(h)
+        return out
+    for s0, s1 in zip(np.concatenate(([0], breaks)).tolist(), np.concatenate((breaks, [cuts.size])).tolist()):
+        c0, c1, q = int(cuts[s0]), int(cuts[s1 - 1]) + 1, int(qs[s0])
+        total = np.zeros(c1 - c0)
         for L, w in enumerate(_bond_weights(q), start=1):
-            for t in range(L):
-                i = k - t
-                total += w * (E[i] + E[i + L]) * (u[i + L] - u[i])
+            lo = c0 - L + 1                                  # bonds (i, i + L) with lo ≤ i < c1
+            bonds = (E[lo:c1] + E[lo + L:c1 + L]) * (u[lo + L:c1 + L] - u[lo:c1])
+            part = np.zeros(c1 - c0)
+            for t in range(L):                               # i = k − t for the cut k + ½
+                part += bonds[L - 1 - t:L - 1 - t + c1 - c0]
+            total += w * part
         if local:
-            total -= 0.5 * (E[k] + E[k + 1]) * (u[k + 1] - u[k])
-        out[here] = total / float(h)
+            total -= 0.5 * (E[c0:c1] + E[c0 + 1:c1 + 1]) * (u[c0 + 1:c1 + 1] - u[c0:c1])
+        out[s0:s1] = total / float(h)
     return out
+
+
+def _gathered(u, E, k: np.ndarray, q: int, local: bool) -> np.ndarray:
+    """h Φ_{k+½} (or the defect) at scattered cuts k of one horizon q, by fancy indexing."""
+    total = np.zeros(k.size)
+    for L, w in enumerate(_bond_weights(q), start=1):
+        part = np.zeros(k.size)
+        for t in range(L):
+            i = k - t
+            part += (E[i] + E[i + L]) * (u[i + L] - u[i])
+        total += w * part
+    if local:
+        total -= 0.5 * (E[k] + E[k + 1]) * (u[k + 1] - u[k])
+    return total
 
 
 def pd_rows(u: np.ndarray, E: np.ndarray, h: Fraction, m: int, rows: np.ndarray) -> np.ndarray:

@@ -5,8 +5,9 @@ curves told apart by colour, line style and marker), sharing x, the chosen patch
 each:
 
 1. the modulus E(x) on the indicator's sample grid;
-2. the indicator |Ψ(x)| (``result.indicator``: the flux defect on the local solution, computed for
-   the bar without patches), log scale;
+2. the indicator |η| = |D_q(x)| and the flux defect |Ψ_m(x)| on the local solution
+   (``result.indicator``, the bar without patches; η = −dΨ/dx), log scale, down to
+   :data:`DECADES` of the peak;
 3. |e(x)| on the grid nodes x = k h, log scale: the verified true error |u_CM − u_PD| (when the
    run was verified) and the a-posteriori estimate (``result.error_profile``), against the
    tolerance τ as a horizontal line.
@@ -70,13 +71,14 @@ def draw(result, title: str = ""):
         st.scale_y(ax, "$E(x)$")
 
         ax = axes[1]
-        psi = _positive(ind.psi)
-        ax.semilogy(*_blocks(ind.x, psi), color=st.COLORS[2], ls="-.", lw=1.0, label=r"indicator $|\Psi(x)|$")
-        if np.isfinite(psi).any():
-            peak = np.nanmax(psi)
+        eta, psi = _positive(ind.eta), _positive(ind.psi)
+        ax.semilogy(*_blocks(ind.x, eta), color=st.COLORS[2], ls="-", lw=1.0, label=r"indicator $|\eta| = |D_q|$")
+        ax.semilogy(*_blocks(ind.x, psi), color=st.COLORS[4], ls="-.", lw=1.0, label=r"flux defect $|\Psi_m|$")
+        peak = max(np.nanmax(eta) if np.isfinite(eta).any() else 0.0, np.nanmax(psi) if np.isfinite(psi).any() else 0.0)
+        if peak > 0:
             ax.set_ylim(peak * DECADES, peak * 10)
-        ax.set_title(r"indicator $|\Psi|$ on the local solution")
-        ax.set_ylabel(r"$|\Psi(x)|$")
+        ax.set_title("indicator on the local solution")
+        ax.set_ylabel(r"$|\eta|$, $|\Psi_m|$")
 
         ax = axes[2]
         nodes = np.arange(np.size(result.error_profile)) * h

@@ -79,12 +79,16 @@ class Indicator:
         sections k_j + ½, and the PD rows themselves near the ends. No truncation, so they stay
         right where δ is not small against the scale on which E varies."""
         from dataclasses import replace
-        from .estimate import bond_flux, pd_rows
+        from .estimate import active_rows, bond_flux, pd_rows
         E = np.broadcast_to(np.asarray(E_nodes, dtype=float), u.shape)
         cuts = np.minimum(self.k, self.n - 1)
         psi = bond_flux(u, E, self.h, self.m, cuts)
         interior = _interior(self.k, self.n, self.m)
         src = np.where(interior, psi[:-1] - psi[1:], 0.0)
+        active = np.zeros(self.n + 2, dtype=np.int64)
+        active[active_rows(E_nodes, self.n, self.m, self.cubic_exact) + 1] = 1
+        counts = np.cumsum(active)                   # counts[k + 1] = active rows ≤ k
+        src[counts[self.k[1:] + 1] == counts[self.k[:-1] + 1]] = 0.0   # no active row in (k_j, k_{j+1}]
         for j in np.flatnonzero(~interior):
             rows = np.arange(self.k[j] + 1, min(self.k[j + 1] + 1, self.n))
             if rows.size:

@@ -6,8 +6,11 @@
 2. That placement is solved (float64) and the a posteriori estimate at the coupled solution
    (``pdcouple.adapt.estimate.posterior``) computed; c becomes posterior / predicted, which
    corrects what the leading Taylor terms of Ψ miss when δ is not small against the scale of E.
-3. Repeat with the new c while the placement changes (at most MAX_ITERATIONS solves), keeping the
-   shortest placement whose posterior estimate is ≤ τ / SAFETY.
+3. From then on the predictor uses the sources of that solution (discrete, no Taylor truncation:
+   :meth:`~pdcouple.adapt.indicator.Indicator.sharpened`). Repeat with the new c while it changes
+   the placement by more than a tenth of its length (at most MAX_ITERATIONS solves), growing c
+   past every calibration that failed, and keep the shortest placement whose posterior estimate is
+   ≤ τ / SAFETY. When the prediction is right (δ small against the scale of E) one solve does.
 
 SAFETY = 1.25 covers an effectivity (estimate / true error) down to 0.8, the range the tests check
 on the bundled and generated problems. With ``verify`` the true error of the accepted placement is
@@ -86,11 +89,13 @@ def _fractions(placement, h: Fraction):
 
 
 def coupled_solution(problem, disc, options, data):
-    """u_CM on the grid nodes (float64), FDM where there is no patch."""
+    """u_CM on the grid nodes (float64, one step of iterative refinement: the a posteriori
+    estimate reads differences of u across the interfaces, which the growth of the plain
+    elimination would swamp at 10⁶ unknowns), FDM where there is no patch."""
     from pdcouple.pipeline import solve_on_grid
     if not problem.patches:
         disc = model.Discretization(method="FDM", delta=disc.h, m=1)
-    return solve_on_grid(problem, disc, options, data)
+    return solve_on_grid(problem, disc, options, data, refine_steps=1)
 
 
 def true_error(problem, disc) -> tuple:
@@ -149,32 +154,27 @@ def adapt(problem: model.Problem, method: str, delta, m: int, tol: float, varian
     source = indicator.sharpened(seen[first][1], data.E)
     pred = predicted(source, first)
     scale = seen[first][0] / pred if pred > 0 and seen[first][0] > 0 else 1.0
-    low, high = (None, scale) if best is not None else (scale, None)
-    for _ in range(4 * MAX_ITERATIONS):
-        if len(seen) >= MAX_ITERATIONS:
-            break
-        if low is None:
-            scale = high / 4                    # met: try for shorter patches
-        elif high is None:
-            scale = low * 4                     # not met: grow
-        elif high / low < 1.05:
-            break
-        else:
-            scale = (low * high) ** 0.5
+    failed = 0.0                                # the largest calibration whose placement failed
+    while len(seen) < MAX_ITERATIONS:
         trial, _ = place(source, budget / scale, rules)
-        if trial not in seen and best is not None and length(trial) >= 0.9 * length(best):
-            if low is None:
-                break                           # no shorter placement worth a solve
-            high = scale                        # no shorter than the best: look below this scale
+        if trial in seen or (best is not None and length(trial) >= 0.9 * length(best)):
+            if best is not None or trial == widest:
+                break                           # nothing shorter worth a solve, or nothing wider
+            scale = max(2 * scale, 2 * failed)  # the calibrated placement was tried and failed: grow
+            failed = scale / 2
             continue
-        if evaluate(trial) <= budget:
+        est = evaluate(trial)
+        pred = predicted(source, trial)
+        if est <= budget:
             if best is None or length(trial) < length(best):
                 best = trial
-            high = scale if high is None else min(high, scale)
+            scale = max(est / pred if pred > 0 and est > 0 else scale, failed * 1.01)
         else:
-            low = scale if low is None else max(low, scale)
-        if trial == widest and seen[trial][0] > budget:
-            break                               # even the widest placement does not meet it
+            failed = max(failed, scale)
+            scale = max(est / pred if pred > 0 and est > 0 else 2 * scale, 2 * scale if trial == widest else 0,
+                        failed * 1.5)
+            if trial == widest:
+                break
     solve_time, estimate_time = clock["solves"], clock["estimates"]
     timings.update(solves=solve_time, estimates=estimate_time)
     met = best is not None
