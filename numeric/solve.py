@@ -37,25 +37,28 @@ def banded_product(ab: np.ndarray, lower: int, upper: int, x: np.ndarray) -> np.
         j0, j1 = max(0, -shift), min(n, n - shift)
         if j0 >= j1:
             continue
-        nz = np.flatnonzero(ab[d, j0:j1])
-        if nz.size:
-            j0, j1 = j0 + int(nz[0]), j0 + int(nz[-1]) + 1
+        mask = ab[d, j0:j1] != 0
+        first = int(mask.argmax())
+        if mask[first]:
+            j0, j1 = j0 + first, j1 - int(mask[::-1].argmax())
             out[j0 + shift:j1 + shift] += ab[d, j0:j1] * x[j0:j1]
     return out
 
 
-def solve_refined_float(system: System, steps: int = 1) -> np.ndarray:
+def solve_refined_float(system: System, steps: int = 1, keep_first: bool = False):
     """float64 solve followed by ``steps`` of iterative refinement with float64 residuals: it does
     not go below eps·cond, but it removes the growth of an unpivoted elimination (the forward error
-    of a coupled solve at 10⁶ unknowns drops by about three orders in one step)."""
+    of a coupled solve at 10⁶ unknowns drops by about three orders in one step). With
+    ``keep_first`` the pair (refined, the iterate one step before)."""
     from .segmented import SegmentedLU, uses_segmented
     if not uses_segmented(system.ab, system.lower, system.upper):
-        return solve_float(system)
+        x = solve_float(system)
+        return (x, x) if keep_first else x
     lu = SegmentedLU(system.ab, system.lower, system.upper)
-    x = lu.solve(system.rhs)
+    first = x = lu.solve(system.rhs)
     for _ in range(steps):
-        x = x + lu.solve(system.rhs - banded_product(system.ab, system.lower, system.upper, x))
-    return x
+        first, x = x, x + lu.solve(system.rhs - banded_product(system.ab, system.lower, system.upper, x))
+    return (x, first) if keep_first else x
 
 
 def solve_exact(system: System, use_flint: bool | None = None, progress=None) -> np.ndarray:

@@ -65,7 +65,7 @@ CASES = [
 def test_posterior_effectivity_near_one(E, load, bc, method, traction, patches):
     problem, disc, options, data = _setup(E, load, bc, method, traction=traction)
     trial = loop._problem_with(problem, patches)
-    u = loop.coupled_solution(trial, disc, options, data)
+    u = loop.coupled_solution(trial, disc, options, data)[0]
     placement = tuple((int(a / disc.h), int(b / disc.h)) for a, b in patches)
     cubic = Indicator.build(problem, disc.h, disc.m).cubic_exact
     est, profile = posterior(u, data.E, data.fb, disc.h, disc.m, bc, placement, cubic)
@@ -80,7 +80,7 @@ def test_posterior_is_at_the_noise_floor_when_the_patch_holds_the_defect_s_reach
     problem, disc, options, data = _setup("1 - (3/5)*exp(-40000*(x - 17/10)**2)", "0", "mixed", "MSCM", traction=1)
     patches = ((Fraction(1), Fraction(5, 2)),)
     trial = loop._problem_with(problem, patches)
-    u = loop.coupled_solution(trial, disc, options, data)
+    u = loop.coupled_solution(trial, disc, options, data)[0]
     placement = tuple((int(a / disc.h), int(b / disc.h)) for a, b in patches)
     est, _ = posterior(u, data.E, data.fb, disc.h, disc.m, "mixed", placement, True)
     assert loop.true_error(trial, disc)[0] < 1e-15 and est < 1e-11

@@ -89,6 +89,9 @@ class Indicator:
         active[active_rows(E_nodes, self.n, self.m, self.cubic_exact) + 1] = 1
         counts = np.cumsum(active)                   # counts[k + 1] = active rows ≤ k
         src[counts[self.k[1:] + 1] == counts[self.k[:-1] + 1]] = 0.0   # no active row in (k_j, k_{j+1}]
+        # what rounding u leaves in a difference of two fluxes (each ~ 2 eps E |u| / (m h)) is no source
+        noise = 16 * np.finfo(float).eps * float(np.max(E)) * float(np.max(np.abs(u))) / (self.m * float(self.h))
+        src[np.abs(src) < noise] = 0.0
         for j in np.flatnonzero(~interior):
             rows = np.arange(self.k[j] + 1, min(self.k[j + 1] + 1, self.n))
             if rows.size:

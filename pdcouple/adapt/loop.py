@@ -26,6 +26,8 @@ import time
 from dataclasses import dataclass, field
 from fractions import Fraction
 
+import numpy as np
+
 from pdcouple import model
 from pdcouple.symbolic.errors import InputError
 
@@ -61,6 +63,7 @@ class Adapted:
     true_error: float | None = None
     true_profile: object = None
     verified: bool = False
+    noise_floor: float = 0.0
     history: list = field(default_factory=list)
 
     def record(self) -> dict:
@@ -88,14 +91,15 @@ def _fractions(placement, h: Fraction):
     return tuple((ka * h, kb * h) for ka, kb in placement)
 
 
-def coupled_solution(problem, disc, options, data):
-    """u_CM on the grid nodes (float64, one step of iterative refinement: the a posteriori
+def coupled_solution(problem, disc, options, data) -> tuple:
+    """u_CM on the grid nodes (float64, two steps of iterative refinement: the a posteriori
     estimate reads differences of u across the interfaces, which the growth of the plain
-    elimination would swamp at 10⁶ unknowns), FDM where there is no patch."""
+    elimination would swamp at 10⁶ unknowns), and the iterate before the last step (how much the
+    estimate still moves is its noise floor); FDM where there is no patch."""
     from pdcouple.pipeline import solve_on_grid
     if not problem.patches:
         disc = model.Discretization(method="FDM", delta=disc.h, m=1)
-    return solve_on_grid(problem, disc, options, data, refine_steps=1)
+    return solve_on_grid(problem, disc, options, data, refine_steps=2, keep_first=True)
 
 
 def true_error(problem, disc) -> tuple:
@@ -134,18 +138,22 @@ def adapt(problem: model.Problem, method: str, delta, m: int, tol: float, varian
     clock = {"solves": 0.0, "estimates": 0.0}
 
     def evaluate(placement):
-        """The posterior estimate of a placement (one coupled solve, remembered)."""
+        """(estimate, its float noise floor) of a placement: one coupled solve, remembered. The floor
+        is how much the estimate moved in the last refinement step (``coupled_solution``)."""
         if placement not in seen:
             t1 = time.perf_counter()
-            u = coupled_solution(_problem_with(base, _fractions(placement, h)), disc, options, data)
+            u, u_first = coupled_solution(_problem_with(base, _fractions(placement, h)), disc, options, data)
             t2 = time.perf_counter()
             est, profile = posterior(u, data.E, data.fb, h, disc.m, problem.bc, placement, indicator.cubic_exact)
+            _, first = posterior(u_first, data.E, data.fb, h, disc.m, problem.bc, placement, indicator.cubic_exact)
+            floor = float(np.max(np.abs(profile - first)))
             clock["solves"] += t2 - t1
             clock["estimates"] += time.perf_counter() - t2
-            seen[placement] = (est, u, profile)
+            seen[placement] = (est, u, profile, floor)
             iterations.append({"patches": [[str(a), str(b)] for a, b in _fractions(placement, h)],
-                               "predicted_error": predicted(indicator, placement), "estimated_error": est})
-        return seen[placement][0]
+                               "predicted_error": predicted(indicator, placement), "estimated_error": est,
+                               "noise_floor": floor})
+        return seen[placement][0] + seen[placement][3]
 
     first, _ = place(indicator, budget, rules)
     widest = place(indicator, 0.0, rules)[0]
@@ -155,63 +163,73 @@ def adapt(problem: model.Problem, method: str, delta, m: int, tol: float, varian
     pred = predicted(source, first)
     scale = seen[first][0] / pred if pred > 0 and seen[first][0] > 0 else 1.0
     failed = 0.0                                # the largest calibration whose placement failed
-    while len(seen) < MAX_ITERATIONS:
+    for _ in range(8 * MAX_ITERATIONS):
+        if len(seen) >= MAX_ITERATIONS:
+            break
         trial, _ = place(source, budget / scale, rules)
         if trial in seen or (best is not None and length(trial) >= 0.9 * length(best)):
-            if best is not None or trial == widest:
-                break                           # nothing shorter worth a solve, or nothing wider
-            scale = max(2 * scale, 2 * failed)  # the calibrated placement was tried and failed: grow
-            failed = scale / 2
-            continue
-        est = evaluate(trial)
+            if best is not None:
+                break                           # nothing shorter worth a solve
+            if trial in seen and trial != widest and scale < 1e12:
+                scale = max(2 * scale, 2 * failed)      # tried and failed: grow
+                failed = scale / 2
+                continue
+            trial = widest                      # the prediction cannot tell: the widest placement decides
+        total = evaluate(trial)
         pred = predicted(source, trial)
-        if est <= budget:
+        est = seen[trial][0]
+        if total <= budget:
             if best is None or length(trial) < length(best):
                 best = trial
             scale = max(est / pred if pred > 0 and est > 0 else scale, failed * 1.01)
         else:
-            failed = max(failed, scale)
-            scale = max(est / pred if pred > 0 and est > 0 else 2 * scale, 2 * scale if trial == widest else 0,
-                        failed * 1.5)
             if trial == widest:
-                break
-    solve_time, estimate_time = clock["solves"], clock["estimates"]
-    timings.update(solves=solve_time, estimates=estimate_time)
+                break                           # even the widest placement does not meet it
+            failed = max(failed, scale)
+            scale = max(est / pred if pred > 0 and est > 0 else 2 * scale, failed * 1.5)
+    timings.update(solves=clock["solves"], estimates=clock["estimates"])
     met = best is not None
-    chosen = best if met else min(seen, key=lambda p: seen[p][0])
-    est, u, profile = seen[chosen]
+    chosen = best if met else min(seen, key=lambda p: seen[p][0] + seen[p][3])
+    est, u, profile, floor = seen[chosen]
     reason = None
     if not met:
-        reason = (f"τ = {tol:g} cannot be met by {method} patches within the size rules: the widest placement "
-                  f"reaches an estimated {est:.3g}; only PD everywhere (the fine model) meets it")
+        if floor > budget / 2:
+            reason = (f"τ = {tol:g} cannot be certified: the float64 estimate's noise floor here is {floor:.2g} "
+                      f"(estimated error {est:.3g} with the widest placement); coarser grids or a larger τ can be")
+        else:
+            reason = (f"τ = {tol:g} cannot be met by {method} patches within the size rules: the widest placement "
+                      f"reaches an estimated {est:.3g}; only PD everywhere (the fine model) meets it")
     result = Adapted(base, method, variant, disc.delta, disc.m, tol, _fractions(chosen, h), est,
                      predicted(indicator, chosen), met, reason, iterations, timings, indicator, u, profile)
+    result.noise_floor = floor
     if verify:
-        _verify(result, disc, indicator, rules, budget, data, options, seen)
+        _verify(result, disc, source, rules, budget, evaluate, seen)
     timings["total"] = time.perf_counter() - t0
     return result
 
 
-def _verify(result: Adapted, disc, indicator, rules, budget: float, data, options, seen) -> None:
+def _verify(result: Adapted, disc, source, rules, budget: float, evaluate, seen) -> None:
     """The true error of the accepted placement; grow while it exceeds τ (module docstring)."""
     t0 = time.perf_counter()
     h = disc.h
     placement = tuple((int(a / h), int(b / h)) for a, b in result.patches)
     scale = 1.0
     for _ in range(MAX_VERIFY):
+        evaluate(placement)
         true, profile = true_error(_problem_with(result.problem, _fractions(placement, h)), disc)
-        est = seen[placement][0] if placement in seen else posterior(
-            coupled_solution(_problem_with(result.problem, _fractions(placement, h)), disc, options, data),
-            data.E, data.fb, h, disc.m, result.problem.bc, placement, indicator.cubic_exact)[0]
-        result.patches, result.estimated_error = _fractions(placement, h), est
-        result.predicted_error = predicted(indicator, placement)
+        result.estimated_error, result.u, result.error_profile, result.noise_floor = seen[placement]
+        result.patches = _fractions(placement, h)
+        result.predicted_error = predicted(result.indicator, placement)
         result.true_error, result.true_profile, result.verified = true, profile, True
         result.met = true <= result.tol
-        if result.met or result.reason is not None:
+        if result.met:
+            result.reason = None                # the truth decides, whatever the estimate could certify
             break
-        pred = predicted(indicator, placement)
+        if result.reason is not None:
+            break
+        pred = predicted(source, placement)
         scale = max(scale * 2, true / pred if pred > 0 else scale * 2)
-        grown, _ = place(indicator, budget / scale, rules)
+        grown, _ = place(source, budget / scale, rules)
         if grown == placement:
             break
         placement = grown

@@ -19,6 +19,7 @@ import numpy as np
 from .estimate import predicted
 
 BISECTIONS = 40
+MAX_PATCHES = 16          # more patches than this are merged across their narrowest gaps
 
 
 @dataclass(frozen=True)
@@ -59,6 +60,9 @@ def close(intervals, rules: Rules, n: int):
             out[-1] = (out[-1][0], max(out[-1][1], b))
         else:
             out.append((a, b))
+    while len(out) > MAX_PATCHES:
+        i = min(range(len(out) - 1), key=lambda j: out[j + 1][0] - out[j][1])
+        out[i:i + 2] = [(out[i][0], out[i + 1][1])]
     return tuple(out)
 
 
