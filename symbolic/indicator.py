@@ -119,9 +119,10 @@ def on_local_solution(expr: sp.Expr, E_expr, f_expr) -> sp.Expr:
     """A polynomial in the jets written in x, σ and h on the local solution: e_a = E^(a)(x) and u_b
     from :func:`derivatives_from_stress`."""
     used = max([b for b in range(JET) if expr.has(du[b])] + [1])
+    moduli = max([a for a in range(JET) if expr.has(e[a])] + [0])
     derivs = derivatives_from_stress(sp.sympify(E_expr), sp.sympify(f_expr), used)
     values = {du[b]: derivs[b - 1] for b in range(1, used + 1)}
-    values.update({e[a]: sp.diff(E_expr, x, a) for a in range(JET)})
+    values.update({e[a]: sp.diff(E_expr, x, a) for a in range(moduli + 1)})
     return expr.subs(values)
 
 

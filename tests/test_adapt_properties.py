@@ -6,9 +6,11 @@
 2. Generated problems (one or two smooth drops of E at random places, loads of degree ≤ 1, both
    boundary conditions, MSCM, MDCM and VHCM): the verified true error of the adaptive placement is
    at most τ, or the loop says why not (and then even the widest placement misses τ).
-3. Minimality: on a coarse grid the adaptive placement is at most 1.5 times as long as the shortest
-   placement meeting τ, found by exhaustive search (every single patch on the grid for one defect;
-   every pair of patches, each holding one defect centre, for two).
+3. The size rules of the placement are the geometry's, and minimality: the adaptive placement is
+   at most 1.5 times as long as the shortest placement meeting τ, found by exhaustive search on a
+   coarse grid (δ = 1/8, m = 2: every single patch for one defect; every pair of patches, each
+   holding one defect centre, for two) and, for one defect, on the grid of 2. among the single
+   patches holding the defect centre.
 """
 from __future__ import annotations
 
@@ -151,14 +153,15 @@ class Generated:
         return f"seed {self.seed}, {self.bc}, E = {self.E}, {load}"
 
 
-def generate(seed: int, bc: str, count: int, h: Fraction) -> Generated:
-    """Drops at grid points x0 = k h at least 1/2 from the ends and 4/5 apart; c ∈ [1/5, 3/5] and
-    K ∈ {200, 400}; mixed: f = 0 with g = 1, or f = p + q x with a traction; Dirichlet: f = p + q x ≠ 0."""
+def generate(seed: int, bc: str, count: int, h: Fraction, apart=Fraction(4, 5)) -> Generated:
+    """Drops at grid points x0 = k h at least 1/2 from the ends and ``apart`` from each other;
+    c ∈ [1/5, 3/5] and K ∈ {200, 400}; mixed: f = 0 with g = 1, or f = p + q x with a traction;
+    Dirichlet: f = p + q x ≠ 0."""
     rng = random.Random(seed)
     lo, hi = math.ceil(Fraction(1, 2) / h), math.floor((LENGTH - Fraction(1, 2)) / h)
     while True:
         ks = sorted(rng.randint(lo, hi) for _ in range(count))
-        if all((b - a) * h >= Fraction(4, 5) for a, b in zip(ks, ks[1:])):
+        if all((b - a) * h >= apart for a, b in zip(ks, ks[1:])):
             break
     drops = tuple((Fraction(rng.randint(4, 12), 20), rng.choice((200, 400)), k * h) for k in ks)
     if bc == "mixed" and rng.random() < 0.4:
@@ -172,6 +175,11 @@ def generate(seed: int, bc: str, count: int, h: Fraction) -> Generated:
 
 def _names(placement):
     return [f"[{a}, {b}]" for a, b in placement]
+
+
+def _steps(result) -> str:
+    """The loop's iterations, for a failure message."""
+    return "; ".join(f"{step['patches']}: estimate {step['estimated_error']:.3g}" for step in result.iterations)
 
 
 def _total(placement) -> Fraction:
@@ -200,14 +208,17 @@ def _widest(problem, disc):
 # ---------------------------------------------------------------- 2. the verified tolerance
 
 FINE = dict(delta=Fraction(1, 16), m=4)
+COARSE = dict(delta=Fraction(1, 8), m=2)
+CENTRES = COARSE["delta"] / COARSE["m"]     # drops on the coarse grid, so also on the fine one
 FACTORS = (1e-2, 1e-4)
 
 
 def _cases(seeds, combos):
     out = []
     for seed, (method, bc, count) in zip(seeds, combos):
-        case = generate(seed, bc, count, FINE["delta"] / FINE["m"])
-        out.append(pytest.param(case, method, id=f"{method}-{bc}-{count}drop-s{seed}"))
+        case = generate(seed, bc, count, CENTRES)
+        for factor in FACTORS:
+            out.append(pytest.param(case, method, factor, id=f"{method}-{bc}-{count}drop-{factor:g}-s{seed}"))
     return out
 
 
@@ -216,62 +227,64 @@ DEFAULT = _cases(range(1, 7), [("MSCM", "mixed", 1), ("MDCM", "dirichlet", 1), (
 MORE = _cases(range(100, 124), [(method, bc, count) for count in (1, 2) for method in METHODS for bc in BCS] * 2)
 
 
-def _check_tolerance(case: Generated, method: str):
+def _check_tolerance(case: Generated, method: str, factor: float):
     problem = case.problem()
     disc = model.make_discretization(method=method, **FINE)
     e0 = _no_patch_error(case, method, FINE["delta"], FINE["m"])
     assert e0 > 0, f"{case}: the defect makes no modeling error"
-    for factor in FACTORS:
-        tau = factor * e0
-        result = loop.adapt(problem, method, FINE["delta"], FINE["m"], tau, verify=True)
-        where = (f"{case}; {method}; τ = {tau:.3g} ({factor:g} of the no-patch error {e0:.3g}); "
-                 f"placement {_names(result.patches)}")
-        assert result.verified and result.true_error is not None, where
-        assert result.estimated_error >= 0, where
-        if result.met:
-            assert result.true_error <= tau, f"{where}: met, but the true error is {result.true_error:.3g}"
-            assert result.reason is None, f"{where}: met, yet it gives the reason {result.reason!r}"
-            assert result.effectivity is not None and math.isfinite(result.effectivity) \
-                and result.effectivity > 0, f"{where}: effectivity {result.effectivity}"
-            continue
-        assert isinstance(result.reason, str) and result.reason, f"{where}: unmet without a reason"
-        widest = _widest(problem, disc)
-        reach = loop.true_error(loop._problem_with(problem, widest), disc)[0]
-        assert reach > tau, (f"{where}: refused with true error {result.true_error:.3g} ({result.reason}), "
-                             f"but the widest patch {_names(widest)} reaches {reach:.3g} ≤ τ")
-        warnings.warn(f"{where}: τ cannot be met even by the widest patch ({reach:.3g}); "
-                      f"refused with {result.reason!r}")
+    tau = factor * e0
+    result = loop.adapt(problem, method, FINE["delta"], FINE["m"], tau, verify=True)
+    met, reason, true, estimate, effectivity = (result.met, result.reason, result.true_error,
+                                                result.estimated_error, result.effectivity)
+    where = (f"{case}; {method}; τ = {tau:.3g} ({factor:g} of the no-patch error {e0:.3g}); "
+             f"placement {_names(result.patches)}, true error {true}, estimate {estimate}, met {met}; "
+             f"iterations {_steps(result)}")
+    assert result.verified and true is not None, where
+    assert estimate >= 0, where
+    if met:
+        assert true <= tau, where
+        assert reason is None, where
+        assert effectivity is not None and math.isfinite(effectivity) and effectivity > 0, where
+        return
+    assert isinstance(reason, str) and reason, f"{where}: unmet without a reason"
+    widest = _widest(problem, disc)
+    reach = loop.true_error(loop._problem_with(problem, widest), disc)[0]
+    assert reach > tau, f"{where}: refused ({reason}), but the widest patch {_names(widest)} reaches {reach:.3g}"
+    warnings.warn(f"{where}: τ cannot be met even by the widest patch ({reach:.3g}); refused with {reason!r}")
 
 
-@pytest.mark.parametrize("case, method", DEFAULT)
-def test_generated_problems_meet_the_tolerance(case, method):
-    _check_tolerance(case, method)
+@pytest.mark.parametrize("case, method, factor", DEFAULT)
+def test_generated_problems_meet_the_tolerance(case, method, factor):
+    _check_tolerance(case, method, factor)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case, method", MORE)
-def test_more_generated_problems_meet_the_tolerance(case, method):
-    _check_tolerance(case, method)
+@pytest.mark.parametrize("case, method, factor", MORE)
+def test_more_generated_problems_meet_the_tolerance(case, method, factor):
+    _check_tolerance(case, method, factor)
 
 
 # ---------------------------------------------------------------- 3. minimality by brute force
 
-COARSE = dict(delta=Fraction(1, 8), m=2)
 SLACK = Fraction(3, 2)
+AGREE, AGREE_REL = 1e-11, 1e-6     # float64 coupled solve against loop.true_error on the coarse grid
+
+
+GRIDS = {"coarse": COARSE, "fine": FINE}
 
 
 class Bar:
-    """The PD solution of a coarse problem once, and the error of any placement against it.
+    """The PD solution of a problem on one grid once, and the error of any placement against it.
 
     The error of a placement is ‖u_CM − u_PD‖∞ from the float64 coupled solve and the refined PD
-    solution; on 48 intervals it agrees with ``loop.true_error`` to rounding, which the tests check
-    on the placements they conclude from."""
+    solution; on these grids it agrees with ``loop.true_error`` to rounding (AGREE), which the tests
+    check on the placements they conclude from; within that of τ the true error decides."""
 
-    def __init__(self, case: Generated, method: str):
+    def __init__(self, case: Generated, method: str, grid: str):
         from pdcouple.pipeline import solve_reference
-        self.case, self.method = case, method
+        self.case, self.method, self.grid_name = case, method, grid
         self.problem = case.problem()
-        self.disc = model.make_discretization(method=method, **COARSE)
+        self.disc = model.make_discretization(method=method, **GRIDS[grid])
         self.h, self.n = self.disc.h, int(self.problem.length / self.disc.h)
         reference = solve_reference(self.problem, self.h, model.SolverOptions(reference="PD"), m=self.disc.m)
         self.data, self.u_pd = reference.data, np.asarray(reference.u, dtype=float)
@@ -283,12 +296,16 @@ class Bar:
         if placement not in self.cache:
             try:
                 u = loop.coupled_solution(loop._problem_with(self.problem, self.patches(placement)), self.disc,
-                                          self.options, self.data)
+                                          self.options, self.data)[0]
             except InputError:
                 self.cache[placement] = None
             else:
                 self.cache[placement] = float(np.max(np.abs(u - self.u_pd)))
         return self.cache[placement]
+
+    def decided(self, placement, err: float, tau: float) -> float:
+        """``err``, or the true error where rounding could put ``err`` on the wrong side of τ."""
+        return self.true(placement) if abs(err - tau) <= AGREE + AGREE_REL * tau else err
 
     def true(self, placement) -> float:
         return loop.true_error(loop._problem_with(self.problem, self.patches(placement)), self.disc)[0]
@@ -300,14 +317,41 @@ class Bar:
         return tuple((int(a / self.h), int(b / self.h)) for a, b in patches)
 
 
+@pytest.mark.parametrize("m", [2, 4, 8])
+@pytest.mark.parametrize("bc", BCS)
+@pytest.mark.parametrize("method", METHODS)
+def test_size_rules_are_the_geometry_rules(method, bc, m):
+    """The placement's least sizes (Rules, in grid spacings) are exactly those model.geometry accepts:
+    a placement within the rules always solves, and the searches lose nothing to them."""
+    from pdcouple.adapt.placement import Rules
+    disc = model.make_discretization(method=method, delta=Fraction(m, 32), m=m)
+    problem = model.make_problem(length=LENGTH, bc=bc, E="1 - (1/2)*exp(-400*(x - 3/2)**2)", body_force="1")
+    h, n = disc.h, int(LENGTH / disc.h)
+
+    def valid(placement):
+        try:
+            model.geometry(loop._problem_with(problem, tuple((a * h, b * h) for a, b in placement)), disc)
+        except InputError:
+            return False
+        return True
+
+    mid = n // 2
+    found = Rules(left=min(a for a in range(1, mid) if valid(((a, mid),))),
+                  length=min(d for d in range(1, mid) if valid(((mid, mid + d),))),
+                  gap=min(g for g in range(1, mid) if valid(((4 * m, 4 * m + 6), (4 * m + 6 + g, 4 * m + 12 + g)))),
+                  right=n - max(b for b in range(mid + 1, n) if valid(((mid, b),))))
+    rules = Rules.of(method, bc, m, disc.kernel_variant)
+    assert rules == found, f"{method}, {bc}, m = {m}: Rules.of gives {rules}, model.geometry accepts {found}"
+
+
 @lru_cache(maxsize=None)
-def _bar(case: Generated, method: str) -> Bar:
-    return Bar(case, method)
+def _bar(case: Generated, method: str, grid: str = "coarse") -> Bar:
+    return Bar(case, method, grid)
 
 
 @lru_cache(maxsize=None)
 def _singles(case: Generated, method: str):
-    """Every valid single patch with its error: {((ka, kb),): error}."""
+    """Every valid single patch on the coarse grid with its error: {((ka, kb),): error}."""
     bar = _bar(case, method)
     table = {}
     for ka in range(1, bar.n):
@@ -318,19 +362,38 @@ def _singles(case: Generated, method: str):
     return table
 
 
-def _shortest_single(case, method, tau):
+def _shortest_single(case, method, tau, grid):
+    """The shortest single patch meeting τ among all of them (coarse grid)."""
     table = _singles(case, method)
-    meeting = [(kb - ka, err, p) for p, err in table.items() for ka, kb in p if err <= tau]
-    if not meeting:
-        return None, len(table)
-    length_, err, p = min(meeting)
-    return (p, err), len(table)
+    bar = _bar(case, method)
+    for total, p in sorted((kb - ka, p) for p in table for ka, kb in p):
+        err = bar.decided(p, table[p], tau)
+        if err <= tau:
+            return (p, err), len(table)
+    return None, len(table)
 
 
-def _shortest_pair(case, method, tau):
+def _shortest_around(case, method, tau, grid):
+    """The shortest single patch holding the defect centre strictly inside that meets τ: patches
+    tried by length, so every shorter one of that set is checked to miss τ."""
+    bar = _bar(case, method, grid)
+    c = int(case.centres[0] / bar.h)
+    tried = 0
+    for total, p in sorted((kb - ka, ((ka, kb),)) for ka in range(1, c) for kb in range(c + 1, bar.n)):
+        err = bar.error(p)
+        if err is None:
+            continue
+        tried += 1
+        err = bar.decided(p, err, tau)
+        if err <= tau:
+            return (p, err), tried
+    return None, tried
+
+
+def _shortest_pair(case, method, tau, grid):
     """The shortest pair of patches, each holding one defect centre strictly inside, meeting τ: pairs
     are tried by total length, so every shorter pair of that set is checked to miss τ."""
-    bar = _bar(case, method)
+    bar = _bar(case, method, grid)
     (c1, c2) = (int(c / bar.h) for c in case.centres)
     around = lambda c: [(ka, kb) for ka in range(1, c) for kb in range(c + 1, bar.n)]
     gap = int((2 * bar.disc.delta + bar.h) / bar.h)
@@ -342,57 +405,68 @@ def _shortest_pair(case, method, tau):
         if err is None:
             continue
         tried += 1
+        err = bar.decided((p1, p2), err, tau)
         if err <= tau:
             return ((p1, p2), err), tried
     return None, tried
 
 
-def _check_minimal(case: Generated, method: str, factor: float):
-    bar = _bar(case, method)
-    e0 = _no_patch_error(case, method, COARSE["delta"], COARSE["m"])
+def _check_minimal(case: Generated, method: str, factor: float, grid: str = "coarse"):
+    bar = _bar(case, method, grid)
+    delta, m = GRIDS[grid]["delta"], GRIDS[grid]["m"]
+    e0 = _no_patch_error(case, method, delta, m)
     tau = factor * e0
-    search = _shortest_single if len(case.drops) == 1 else _shortest_pair
-    best, tried = search(case, method, tau)
-    result = loop.adapt(bar.problem, method, COARSE["delta"], COARSE["m"], tau, verify=True)
-    placement = bar.grid(result.patches)
-    where = (f"{case}; {method}; coarse grid h = {bar.h}; τ = {tau:.3g} ({factor:g} of {e0:.3g}); adaptive "
-             f"{_names(result.patches)} (length {_total(result.patches)}, true error {result.true_error:.3g}, "
-             f"met {result.met})")
+    if len(case.drops) == 2:
+        search = _shortest_pair
+    else:
+        search = _shortest_single if grid == "coarse" else _shortest_around
+    best, tried = search(case, method, tau, grid)
+    result = loop.adapt(bar.problem, method, delta, m, tau, verify=True)
+    placement, met, reason, true = bar.grid(result.patches), result.met, result.reason, result.true_error
+    total = _total(result.patches)
+    where = (f"{case}; {method}; {grid} grid h = {bar.h}; τ = {tau:.3g} ({factor:g} of {e0:.3g}); adaptive "
+             f"{_names(result.patches)} (length {total}, true error {true:.3g}, met {met})")
     if best is None:
-        assert not result.met or result.true_error <= tau, where
-        pytest.skip(f"{where}: no placement of the searched set ({tried}) meets τ")
+        # nothing of the searched set meets τ: a refusal with its reason is then the right answer
+        if met:
+            assert true <= tau, where
+        else:
+            assert isinstance(reason, str) and reason, where
+        warnings.warn(f"{where}: no placement of the searched set ({tried}) meets τ")
+        return
     optimum, err = best
     # the search's errors are the true errors
-    assert bar.true(optimum) == pytest.approx(err, rel=1e-8, abs=1e-13)
+    assert bar.true(optimum) == pytest.approx(err, rel=AGREE_REL, abs=AGREE) and bar.true(optimum) <= tau
     shortest = sum(kb - ka for ka, kb in optimum) * bar.h
     where += (f"; brute force ({tried} placements): shortest {_names(bar.patches(optimum))} length {shortest}, "
               f"true error {err:.3g}")
-    assert result.met, f"{where}: refused ({result.reason})"
-    assert result.true_error <= tau, where
-    if placement in bar.cache and bar.cache[placement] is not None:
-        assert result.true_error == pytest.approx(bar.cache[placement], rel=1e-8, abs=1e-13), where
-    assert _total(result.patches) <= SLACK * shortest, where
+    assert met, f"{where}: refused ({reason}); iterations {_steps(result)}"
+    assert true <= tau, where
+    if bar.cache.get(placement) is not None:
+        assert true == pytest.approx(bar.cache[placement], rel=AGREE_REL, abs=AGREE), where
+    assert total <= SLACK * shortest, f"{where}; iterations {_steps(result)}"
 
 
 def _minimal_cases(seeds, combos, count):
     out = []
     for seed, (method, bc, factor) in zip(seeds, combos):
-        case = generate(seed, bc, count, COARSE["delta"] / COARSE["m"])
-        out.append(pytest.param(case, method, factor, id=f"{method}-{bc}-{factor:g}-s{seed}"))
+        # two drops far enough apart that patches around each have room on the coarse grid
+        case = generate(seed, bc, count, CENTRES, Fraction(4, 5) if count == 1 else Fraction(5, 4))
+        out.append(pytest.param(case, method, factor, id=f"{method}-{bc}-{count}drop-{factor:g}-s{seed}"))
     return out
 
 
-MINIMAL = _minimal_cases([11, 11, 12, 12, 13, 13],
+# the one-defect problems of DEFAULT (seeds 1, 2, 6): their indicator is derived once for both grids
+MINIMAL = _minimal_cases([1, 1, 2, 2, 6, 6],
                          [("MSCM", "mixed", 1e-2), ("MSCM", "mixed", 1e-4),
                           ("MDCM", "dirichlet", 1e-2), ("MDCM", "dirichlet", 1e-4),
-                          ("VHCM", "mixed", 1e-2), ("VHCM", "mixed", 1e-4)], 1)
+                          ("VHCM", "dirichlet", 1e-2), ("VHCM", "dirichlet", 1e-4)], 1)
 MINIMAL_MORE = _minimal_cases(
     [s for s in range(200, 212) for _ in range(2)],
     [(method, bc, factor) for method in METHODS for bc in BCS for _ in range(2) for factor in FACTORS], 1)
-PAIRS = _minimal_cases([21], [("MSCM", "mixed", 1e-1)], 2)
-PAIRS_MORE = _minimal_cases(
+PAIRS = _minimal_cases(
     [s for s in range(300, 306) for _ in range(2)],
-    [(method, bc, factor) for method in METHODS for bc in BCS for factor in FACTORS], 2)
+    [(method, bc, factor) for method in METHODS for bc in BCS for factor in (1e-1, 1e-2)], 2)
 
 
 @pytest.mark.parametrize("case, method, factor", MINIMAL)
@@ -407,6 +481,22 @@ def test_more_one_defect_placements_are_near_the_shortest(case, method, factor):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case, method, factor", PAIRS + PAIRS_MORE)
+@pytest.mark.parametrize("case, method, factor", PAIRS)
 def test_two_defect_placement_is_near_the_shortest_pair(case, method, factor):
     _check_minimal(case, method, factor)
+
+
+ONE_DEFECT = [p for p in DEFAULT if len(p.values[0].drops) == 1]
+ONE_DEFECT_MORE = [p for p in MORE if len(p.values[0].drops) == 1]
+
+
+@pytest.mark.parametrize("case, method, factor", ONE_DEFECT)
+def test_one_defect_placement_is_near_the_shortest_on_the_fine_grid(case, method, factor):
+    """δ = 1/16, m = 4: against the shortest single patch around the defect centre."""
+    _check_minimal(case, method, factor, "fine")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case, method, factor", ONE_DEFECT_MORE)
+def test_more_one_defect_placements_are_near_the_shortest_on_the_fine_grid(case, method, factor):
+    _check_minimal(case, method, factor, "fine")

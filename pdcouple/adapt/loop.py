@@ -33,10 +33,10 @@ from pdcouple.symbolic.errors import InputError
 
 from .estimate import posterior, predicted
 from .indicator import Indicator
-from .placement import Rules, length, place
+from .placement import Rules, between, length, place
 
 SAFETY = 1.25
-MAX_ITERATIONS = 8
+MAX_ITERATIONS = 10
 MAX_VERIFY = 4
 
 
@@ -162,31 +162,59 @@ def adapt(problem: model.Problem, method: str, delta, m: int, tol: float, varian
     source = indicator.sharpened(seen[first][1], data.E)
     pred = predicted(source, first)
     scale = seen[first][0] / pred if pred > 0 and seen[first][0] > 0 else 1.0
-    failed = 0.0                                # the largest calibration whose placement failed
+    low, high = 0.0, (scale if best is not None else None)   # largest failing, smallest passing calibration
     for _ in range(8 * MAX_ITERATIONS):
         if len(seen) >= MAX_ITERATIONS:
             break
         trial, _ = place(source, budget / scale, rules)
-        if trial in seen or (best is not None and length(trial) >= 0.9 * length(best)):
-            if best is not None:
-                break                           # nothing shorter worth a solve
-            if trial in seen and trial != widest and scale < 1e12:
-                scale = max(2 * scale, 2 * failed)      # tried and failed: grow
-                failed = scale / 2
-                continue
-            trial = widest                      # the prediction cannot tell: the widest placement decides
-        total = evaluate(trial)
-        pred = predicted(source, trial)
-        est = seen[trial][0]
-        if total <= budget:
-            if best is None or length(trial) < length(best):
+        calibrated = None
+        if trial in seen:
+            passed = seen[trial][0] + seen[trial][3] <= budget
+        elif best is not None and length(trial) >= 0.9 * length(best):
+            passed = True                       # not shorter than the best by a tenth: not worth a solve
+        else:
+            passed = evaluate(trial) <= budget
+            pred = predicted(source, trial)
+            if pred > 0 and seen[trial][0] > 0:
+                calibrated = seen[trial][0] / pred
+            if passed and (best is None or length(trial) < length(best)):
                 best = trial
-            scale = max(est / pred if pred > 0 and est > 0 else scale, failed * 1.01)
+        if passed:
+            high = scale if high is None else min(high, scale)
         else:
             if trial == widest:
                 break                           # even the widest placement does not meet it
-            failed = max(failed, scale)
-            scale = max(est / pred if pred > 0 and est > 0 else 2 * scale, failed * 1.5)
+            low = max(low, scale)
+        if high is None:
+            scale = max(4 * scale, calibrated or 0.0)        # nothing passed yet: grow
+        elif low == 0.0:
+            if seen[best][0] + seen[best][3] > budget / 2:
+                break                           # the best is close to the budget: nothing much shorter
+            scale = high / 4                    # far below it: look for shorter patches
+        elif high / low < 1.05:
+            break
+        else:
+            scale = (low * high) ** 0.5         # bracketed: bisect
+    if best is None and widest not in seen and evaluate(widest) <= budget:
+        best = widest
+    failures = [p for p in seen if p and seen[p][0] + seen[p][3] > budget and best and length(p) < length(best)]
+    if failures:                                # the family jumped: bisect along the growth from a failure
+        nearest = min(seen[p][0] + seen[p][3] for p in failures)
+        short = min((p for p in failures if seen[p][0] + seen[p][3] <= 1.5 * nearest), key=length)  # nearest miss
+        lo, hi = 0.0, 1.0
+        while len(seen) < 2 * MAX_ITERATIONS and length(best) > 1.1 * length(short) and hi - lo > 1 / 64:
+            t = (lo + hi) / 2
+            trial = between(short, best, t, rules, n)
+            if trial is None or trial in seen or not trial:
+                break
+            if evaluate(trial) <= budget:
+                best, hi = trial, 1.0
+                short_len = length(short)
+                lo = 0.0
+                if length(best) <= 1.1 * short_len:
+                    break
+            else:
+                short, lo, hi = trial, 0.0, 1.0
     timings.update(solves=clock["solves"], estimates=clock["estimates"])
     met = best is not None
     chosen = best if met else min(seen, key=lambda p: seen[p][0] + seen[p][3])

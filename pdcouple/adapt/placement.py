@@ -24,7 +24,8 @@ MAX_PATCHES = 16          # more patches than this are merged across their narro
 
 @dataclass(frozen=True)
 class Rules:
-    """Least sizes in grid spacings: from the left end, patch length, gap, to the right end."""
+    """Least sizes in grid spacings: from the left end, patch length, gap, to the right end (the
+    layout's size rules and the patch rules of ``pdcouple.model``)."""
 
     left: int
     length: int
@@ -41,7 +42,10 @@ class Rules:
             if len(used) == 1:
                 i = used[0]
                 least[i] = max(least[i], -(-rule.bound // rule.coeffs[i]))
-        return cls(left=least[0], length=max(least[1], least[3]), gap=least[2], right=least[4])
+        # and the rules of pdcouple.model for every method: the overlaps lie in the bar (a ≥ δ,
+        # b ≤ ℓ − δ) and two patches are at least 2δ + h apart
+        return cls(left=max(least[0], m), length=max(least[1], least[3]), gap=max(least[2], 2 * m + 1),
+                   right=max(least[4], m))
 
 
 def close(intervals, rules: Rules, n: int):
@@ -132,6 +136,16 @@ def place(indicator, budget: float, rules: Rules):
             break
     best = _tighten(indicator, best, budget, rules)
     return best, predicted(indicator, best)
+
+
+def between(short, long, t: float, rules: Rules, n: int):
+    """A placement a fraction t of the way from ``short`` to ``long`` (each patch of ``short`` grown
+    towards the ends of the patch of ``long`` that holds it), closed up to the rules."""
+    grown = []
+    for a, b in short:
+        A, B = next(((A, B) for A, B in long if A <= a and b <= B), (a, b))
+        grown.append((int(round(a - t * (a - A))), int(round(b + t * (B - b)))))
+    return close(sorted(grown), rules, n)
 
 
 def length(placement) -> int:
