@@ -11,6 +11,9 @@
    the placement by more than a tenth of its length (at most MAX_ITERATIONS solves), growing c
    past every calibration that failed, and keep the shortest placement whose posterior estimate is
    ≤ τ / SAFETY. When the prediction is right (δ small against the scale of E) one solve does.
+   Where the calibrated family jumps past the shortest placement (δ not small against the scale
+   of E), a bisection along the growth from the nearest miss follows, and on small grids each end
+   is then moved inwards while the estimate holds (a solve per step).
 
 SAFETY = 1.25 covers an effectivity (estimate / true error) down to 0.8, the range the tests check
 on the bundled and generated problems. With ``verify`` the true error of the accepted placement is
@@ -38,6 +41,8 @@ from .placement import Rules, between, length, place
 SAFETY = 1.25
 MAX_ITERATIONS = 10
 MAX_VERIFY = 4
+TIGHTEN_MAX_INTERVALS = 20000     # up to this grid size the ends are tightened by coupled solves
+TIGHTEN_SOLVES = 32
 
 
 @dataclass
@@ -215,6 +220,8 @@ def adapt(problem: model.Problem, method: str, delta, m: int, tol: float, varian
                     break
             else:
                 short, lo, hi = trial, 0.0, 1.0
+    if best and n <= TIGHTEN_MAX_INTERVALS:
+        best = _tighten(best, evaluate, budget, rules, n, seen)
     timings.update(solves=clock["solves"], estimates=clock["estimates"])
     met = best is not None
     chosen = best if met else min(seen, key=lambda p: seen[p][0] + seen[p][3])
@@ -234,6 +241,27 @@ def adapt(problem: model.Problem, method: str, delta, m: int, tol: float, varian
         _verify(result, disc, source, rules, budget, evaluate, seen)
     timings["total"] = time.perf_counter() - t0
     return result
+
+
+def _tighten(best, evaluate, budget: float, rules: Rules, n: int, seen):
+    """Each end moved inwards, by bisection on grid indices, while the a posteriori estimate stays
+    within the budget (a coupled solve per step, at most TIGHTEN_SOLVES; small grids only)."""
+    best = list(best)
+    start = len(seen)
+    for i in range(len(best)):
+        for side in (0, 1):
+            a, b = best[i]
+            good, bad = (a, b - rules.length + 1) if side == 0 else (b, a + rules.length - 1)
+            while abs(bad - good) > 1 and len(seen) - start < TIGHTEN_SOLVES:
+                mid = (good + bad) // 2
+                trial = list(best)
+                trial[i] = (mid, b) if side == 0 else (a, mid)
+                if evaluate(tuple(trial)) <= budget:
+                    good = mid
+                else:
+                    bad = mid
+            best[i] = (good, b) if side == 0 else (a, good)
+    return tuple(best)
 
 
 def _verify(result: Adapted, disc, source, rules, budget: float, evaluate, seen) -> None:

@@ -12,6 +12,7 @@ still holds. The predicted error is the a priori estimate of ``pdcouple.adapt.es
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -144,7 +145,7 @@ def between(short, long, t: float, rules: Rules, n: int):
     grown = []
     for a, b in short:
         A, B = next(((A, B) for A, B in long if A <= a and b <= B), (a, b))
-        grown.append((int(round(a - t * (a - A))), int(round(b + t * (B - b)))))
+        grown.append((math.floor(a - t * (a - A)), math.ceil(b + t * (B - b))))    # outwards: t > 0 moves both
     return close(sorted(grown), rules, n)
 
 
