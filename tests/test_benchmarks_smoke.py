@@ -23,6 +23,7 @@ SCRIPTS = {
     "bench_memory.py": ("memory_quick", "| method"),
     "bench_dynamics.py": ("dynamics_quick", "step / matvec"),
     "bench_real_bars.py": ("real_bars_quick", "| case"),
+    "bench_adapt.py": ("adapt_quick", "fine / case"),
 }
 
 
@@ -45,3 +46,6 @@ def test_benchmarks_quick(tmp_path):
         with (out / f"{name}.csv").open() as fh:
             assert len(list(csv.DictReader(fh))) == len(rows)
     assert (tmp_path / "bench_accuracy" / "accuracy_quick.png").stat().st_size > 10_000
+    adapted = next(r for r in json.loads((tmp_path / "bench_adapt" / "adapt_quick.json").read_text())["rows"]
+                   if r["case"] == "adapt")
+    assert adapted["verified_met"] and adapted["true_error"] <= adapted["tol"] < adapted["no_patch_error"]
