@@ -48,7 +48,6 @@ class Indicator:
     @classmethod
     def build(cls, problem, h: Fraction, m: int) -> "Indicator":
         import sympy as sp
-        from pdcouple.symbolic import indicator as ind
         from pdcouple.symbolic.expressions import x as X
         from pdcouple.loads import problem_data, _modulus_expr
         n = int(problem.length / h)

@@ -84,7 +84,7 @@ def unmet(runner) -> list[str]:
 
 def markdown_table(records: list[dict]) -> str:
     """Per run: the errors, then the patches and the iterations of the loop."""
-    from pdcouple.records import fmt, markdown
+    from pdcouple.records import markdown
     blocks = []
     for r in records:
         head = [f"{r['method']}{' ' + r['variant'] if r['variant'] else ''}", f"{r['bc']}",

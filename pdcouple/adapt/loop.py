@@ -1,11 +1,11 @@
 """The adaptive loop: patches placed, merged and grown until ‖u_CM − u_PD‖∞ ≤ τ (extensions §6).
 
-1. The indicator Ψ on the local solution (``pdcouple.adapt.indicator``) gives an a priori error
+1. The indicator η = D_q on the local solution (``pdcouple.adapt.indicator``) gives an a priori error
    for any placement; :func:`pdcouple.adapt.placement.place` finds the shortest placement whose
    predicted error, times the calibration c, is at most τ / SAFETY.
 2. That placement is solved (float64) and the a posteriori estimate at the coupled solution
    (``pdcouple.adapt.estimate.posterior``) computed; c becomes posterior / predicted, which
-   corrects what the leading Taylor terms of Ψ miss when δ is not small against the scale of E.
+   corrects what the leading Taylor terms of η miss when δ is not small against the scale of E.
 3. From then on the predictor uses the sources of that solution (discrete, no Taylor truncation:
    :meth:`~pdcouple.adapt.indicator.Indicator.sharpened`). Repeat with the new c while it changes
    the placement by more than a tenth of its length (at most MAX_ITERATIONS solves), growing c
@@ -16,8 +16,11 @@
    is then moved inwards while the estimate holds (a solve per step).
 
 SAFETY = 1.25 covers an effectivity (estimate / true error) down to 0.8, the range the tests check
-on the bundled and generated problems. With ``verify`` the true error of the accepted placement is
-computed from a fine (PD everywhere) solve with the cancellation-safe difference
+on the bundled and generated problems. A placement passes when its estimate plus the estimate's
+float noise floor (how much it moves in the last refinement step of the coupled solve) is at most
+τ / SAFETY; a τ below that floor is refused as one that cannot be certified. With ``verify`` the
+true error of the accepted placement is computed from a fine (PD everywhere) solve with the
+cancellation-safe difference
 (``pdcouple.pipeline.run`` with reference PD); while it exceeds τ the calibration takes the true
 error instead and the placement grows, so a verified placement always meets τ. When even the widest
 placement the size rules allow cannot meet τ, the result says so (``met`` False) with what it
@@ -26,7 +29,7 @@ reaches. Entry point: :func:`adapt`.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
@@ -69,7 +72,6 @@ class Adapted:
     true_profile: object = None
     verified: bool = False
     noise_floor: float = 0.0
-    history: list = field(default_factory=list)
 
     def record(self) -> dict:
         """The JSON object of ``pdcouple adapt`` (:func:`pdcouple.adapt.cli.record`)."""
