@@ -94,7 +94,8 @@ class Discretization:
 
     @property
     def kernel_variant(self) -> str:
-        return self.variant or "text"
+        """The structure the kernel assembles (:func:`pdcouple.symbolic.vocabulary.structure`)."""
+        return words.structure(self.variant, self.m)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -109,3 +109,11 @@ def horizon_of(method_name: str) -> str:
     """The horizon profile of a method's modeling error: ``variable`` (eq. 26) for VHCM, ``pd`` (min(x, δ, ℓ − x)
     on the whole bar) for PD, else ``constant``."""
     return {"VHCM": "variable", "PD": "pd"}.get(method_name, "constant")
+
+
+def structure(variant: str | None, m: int) -> str:
+    """The rows a variant assembles at m: ``published`` is defined for m ≥ 4 and is the text
+    structure for m < 4, as in the authors' m = 2 scripts (extensions §1); no variant is text."""
+    if variant is None or (variant == "published" and m < 4):
+        return "text"
+    return variant

@@ -1,6 +1,8 @@
 """Scenes with a [dynamics] section: the outputs energy, reflection and spacetime (docs/dynamics.md)."""
 from __future__ import annotations
 
+from fractions import Fraction
+
 import contextlib
 import io
 import json
@@ -182,15 +184,27 @@ def test_cfl_and_rho_set_the_step(tmp_path):
     assert r["t_end"] >= 6 * 2 and r["energy_excursion"] < 1e-12   # default: one crossing, ℓ√(ρ/E)
 
 
+def test_published_below_m4_is_the_text_structure(tmp_path):
+    """Extensions §1: MSCM published is defined for m ≥ 4; for m < 4 it is the text structure."""
+    from pdcouple import model
+    text = model.Discretization(method="MSCM", delta=Fraction(1, 4), m=2, variant="text")
+    published = model.Discretization(method="MSCM", delta=Fraction(1, 4), m=2, variant="published")
+    assert published.kernel_variant == text.kernel_variant == "text"
+    assert model.Discretization(method="MSCM", delta=Fraction(1, 4), m=4, variant="published").kernel_variant \
+        == "published"
+    stable = load_scene(small_scene(tmp_path, use='["MSCM"]', variant="published"))
+    run_loaded(stable)                          # the text structure: a real spectrum, no refusal
+
+
 def test_an_unstable_variant_is_refused_naming_the_variant(tmp_path):
-    scene = load_scene(small_scene(tmp_path, use='["MSCM"]', variant="published"))
+    scene = load_scene(small_scene(tmp_path, use='["MSCM"]', variant="table3"))
     with pytest.raises(InputError) as info:
         run_loaded(scene)
     rule = info.value.rule
     assert info.value.argument == "scene.toml"
-    assert rule.startswith("[methods] variant = published (MSCM published, δ = 1/4, m = 2)") and "\n" not in rule
+    assert rule.startswith("[methods] variant = table3 (MSCM table3, δ = 1/4, m = 2)") and "\n" not in rule
     assert "off the non-negative real axis" in rule
-    scene = load_scene(small_scene(tmp_path, use='["MSCM"]', variant="published", extra='unstable = "warn"'))
+    scene = load_scene(small_scene(tmp_path, use='["MSCM"]', variant="table3", extra='unstable = "warn"'))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         run_loaded(scene)

@@ -28,6 +28,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from pdcouple.symbolic import vocabulary as words
 from pdcouple.symbolic.errors import InputError
 from pdcouple.symbolic.numbers import fraction_str
 
@@ -54,7 +55,7 @@ def window_sizes(method: str, m: int, variant: str | None, delta: Fraction, widt
                                   f"h = δ/m = {fraction_str(h)} (W/h = {fraction_str(ratio)})")
     pad = margin(m) if pad is None else pad
     sizes = (pad, int(ratio), pad)
-    reason = kernel(method, "dirichlet", m, variant or "text").size_violation(*sizes)
+    reason = kernel(method, "dirichlet", m, words.structure(variant, m)).size_violation(*sizes)
     if reason is not None:
         raise InputError("width", f"W = {fraction_str(width)} = {int(ratio)}h is too short: {reason}")
     return sizes

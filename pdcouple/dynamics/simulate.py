@@ -28,6 +28,7 @@ from fractions import Fraction
 import numpy as np
 import scipy.sparse as sps
 
+from pdcouple.symbolic import vocabulary as words
 from pdcouple.symbolic.errors import InputError
 
 from .operator import DENSE_MAX, Reduced, Spectrum, bulk_bound, reduce, spectrum
@@ -69,7 +70,7 @@ class Model:
         if self.method in ("FDM", "PD"):
             return U
         from pdcouple.kernels import kernel
-        mod = kernel(self.method, "dirichlet", self.m, self.variant or "text")
+        mod = kernel(self.method, "dirichlet", self.m, words.structure(self.variant, self.m))
         return mod.to_grid(*self.sizes, U)
 
     def from_grid(self, u: np.ndarray) -> np.ndarray:
@@ -108,7 +109,7 @@ def _probe_width(method: str, m: int, variant, width: int) -> int:
     """The patch of the probe bar: the bar's own up to 4m + 16 spacings (an interface mode decays
     over a few horizons), longer only where the layout's size rules ask for it."""
     from pdcouple.kernels import kernel
-    mod = kernel(method, "dirichlet", m, variant or "text")
+    mod = kernel(method, "dirichlet", m, words.structure(variant, m))
     probe = min(width, 4 * m + 16)
     while probe < width and mod.size_violation(3 * m + 24, probe, 3 * m + 24) is not None:
         probe += 1

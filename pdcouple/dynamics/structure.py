@@ -19,6 +19,8 @@ from fractions import Fraction
 
 import numpy as np
 
+from pdcouple.symbolic import vocabulary as words
+
 INERTIAL_RHS = "fb"
 
 
@@ -104,11 +106,11 @@ def coupled_system(method: str, m: int, variant: str | None, sizes: tuple[int, i
     from pdcouple.kernels import kernel
     from pdcouple.numeric.assemble import assemble
     from pdcouple.symbolic.layouts import build_layout
-    mod = kernel(method, bc, m, variant or "text")
+    mod = kernel(method, bc, m, words.structure(variant, m))
     n = sum(sizes)
     system = assemble(mod, sizes, h, E, [0] * (n + 1) if arithmetic != "float64" else np.zeros(n + 1),
                       arithmetic=arithmetic)
-    layout = build_layout(method, bc, m, variant or "text")
+    layout = build_layout(method, bc, m, words.structure(variant, m))
     structure = layout_structure(layout, mod.copy_nodes(*sizes), sizes)
     K = system.sparse() if arithmetic == "float64" else _dense_object(system)
     return StaticSystem(method, m, variant, sizes, Fraction(h), Fraction(E), K, structure)
