@@ -45,20 +45,20 @@ def banded_product(ab: np.ndarray, lower: int, upper: int, x: np.ndarray) -> np.
     return out
 
 
-def solve_refined_float(system: System, steps: int = 1, keep_first: bool = False):
+def solve_refined_float(system: System, steps: int = 1, keep_previous: bool = False):
     """float64 solve followed by ``steps`` of iterative refinement with float64 residuals: it does
     not go below eps·cond, but it removes the growth of an unpivoted elimination (the forward error
     of a coupled solve at 10⁶ unknowns drops by about three orders in one step). With
-    ``keep_first`` the pair (refined, the iterate one step before)."""
+    ``keep_previous`` the pair (refined, the iterate one step before)."""
     from .segmented import SegmentedLU, uses_segmented
     if not uses_segmented(system.ab, system.lower, system.upper):
         x = solve_float(system)
-        return (x, x) if keep_first else x
+        return (x, x) if keep_previous else x
     lu = SegmentedLU(system.ab, system.lower, system.upper)
-    first = x = lu.solve(system.rhs)
+    previous = x = lu.solve(system.rhs)
     for _ in range(steps):
-        first, x = x, x + lu.solve(system.rhs - banded_product(system.ab, system.lower, system.upper, x))
-    return (x, first) if keep_first else x
+        previous, x = x, x + lu.solve(system.rhs - banded_product(system.ab, system.lower, system.upper, x))
+    return (x, previous) if keep_previous else x
 
 
 def solve_exact(system: System, use_flint: bool | None = None, progress=None) -> np.ndarray:

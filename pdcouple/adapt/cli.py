@@ -9,6 +9,7 @@ stderr when it cannot be. Entry points: :func:`add_adapt_arguments`, :func:`run_
 """
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 
@@ -26,16 +27,11 @@ def add_adapt_arguments(parser) -> None:
         default = "MSCM" if opt.field == "method" else opt.default
         parser.add_argument(opt.flag, dest=opt.field, default=None, help=f"{opt.help} (default {default})")
     for flag in ("--a", "--b", "--patch"):
-        parser.add_argument(flag, dest=f"given_{flag[2:]}", default=None, action="append", help=argparse_hidden())
+        parser.add_argument(flag, dest=f"given_{flag[2:]}", default=None, action="append", help=argparse.SUPPRESS)
     parser.add_argument("--tol", default=None, help="tolerance τ on ‖u_CM − u_PD‖∞ (required), e.g. 1e-6")
     parser.add_argument("--verify", action="store_true", help="also solve the fine model (PD everywhere) and report "
                                                               "the true error and the effectivity")
     parser.add_argument("--json", action="store_true", help="print one JSON object (default: text)")
-
-
-def argparse_hidden():
-    import argparse
-    return argparse.SUPPRESS
 
 
 def parse_tol(text) -> float:

@@ -30,21 +30,31 @@ from functools import lru_cache
 import numpy as np
 
 
-def profile(x: np.ndarray, flux: np.ndarray, E: np.ndarray, bc: str) -> np.ndarray:
-    """e at the points x from the flux defect and E there (module docstring)."""
-    w = np.diff(x)
-    g = flux / E
-    e = np.concatenate(([0.0], np.cumsum(w * (g[1:] + g[:-1]) / 2)))
+def from_right(values: np.ndarray) -> np.ndarray:
+    """F_j = Σ_{i ≥ j} values_i, with a zero after the last: the flux a source leaves to its left."""
+    return np.concatenate((np.cumsum(values[::-1])[::-1], [0.0]))
+
+
+def _green(steps: np.ndarray, bc: str, compliance) -> np.ndarray:
+    """e from its increments; for Dirichlet minus the multiple of ∫1/E (``compliance()``, its
+    increments) that makes e(ℓ) = 0 (module docstring)."""
+    e = np.concatenate(([0.0], np.cumsum(steps)))
     if bc == "dirichlet":
-        c = np.concatenate(([0.0], np.cumsum(w * (1 / E[1:] + 1 / E[:-1]) / 2)))
+        c = np.concatenate(([0.0], np.cumsum(compliance())))
         e = e - c * (e[-1] / c[-1])
     return e
 
 
+def profile(x: np.ndarray, flux: np.ndarray, E: np.ndarray, bc: str) -> np.ndarray:
+    """e at the points x from the flux defect and E there (trapezoid; module docstring)."""
+    w = np.diff(x)
+    g = flux / E
+    return _green(w * (g[1:] + g[:-1]) / 2, bc, lambda: w * (1 / E[1:] + 1 / E[:-1]) / 2)
+
+
 def predicted(indicator, patches) -> float:
     """max |e| from the indicator's sources outside the patches: F(x_j) = Σ_{i ≥ j} source_i."""
-    src = np.where(indicator.outside(patches), indicator.source, 0.0)
-    flux = np.concatenate((np.cumsum(src[::-1])[::-1], [0.0]))
+    flux = from_right(np.where(indicator.outside(patches), indicator.source, 0.0))
     return float(np.max(np.abs(profile(indicator.x, flux, indicator.E, indicator.bc))))
 
 
@@ -174,12 +184,9 @@ def posterior(u: np.ndarray, E_nodes, fb, h: Fraction, m: int, bc: str, patches,
     edge = np.flatnonzero(ends & (active | near | inside))
     if edge.size:
         hr[edge] = hf * (pd_rows(u, E, h, m, edge) - fbs[edge])
-    F = np.concatenate((np.cumsum(hr[:0:-1])[::-1], [0.0]))[:n]     # F_{k+½} = Σ_{j > k} h r_j
+    F = from_right(hr[1:])[:n]                  # F_{k+½} = Σ_{j > k} h r_j
     Ehalf = 0.5 * (E[1:] + E[:-1])
-    e = np.concatenate(([0.0], np.cumsum(hf * F / Ehalf)))
-    if bc == "dirichlet":
-        c = np.concatenate(([0.0], np.cumsum(hf / Ehalf)))
-        e = e - c * (e[-1] / c[-1])
+    e = _green(hf * F / Ehalf, bc, lambda: hf / Ehalf)
     return float(np.max(np.abs(e))), e
 
 

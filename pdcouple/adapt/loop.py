@@ -39,7 +39,7 @@ from pdcouple.symbolic.errors import InputError
 
 from .estimate import posterior, predicted
 from .indicator import Indicator
-from .placement import Rules, between, length, place
+from .placement import Rules, between, length, place, tighten, widest as longest_placement
 
 SAFETY = 1.25
 MAX_ITERATIONS = 10
@@ -106,7 +106,7 @@ def coupled_solution(problem, disc, options, data) -> tuple:
     from pdcouple.pipeline import solve_on_grid
     if not problem.patches:
         disc = model.Discretization(method="FDM", delta=disc.h, m=1)
-    return solve_on_grid(problem, disc, options, data, refine_steps=2, keep_first=True)
+    return solve_on_grid(problem, disc, options, data, refine_steps=2, keep_previous=True)
 
 
 def true_error(problem, disc) -> tuple:
@@ -149,11 +149,11 @@ def adapt(problem: model.Problem, method: str, delta, m: int, tol: float, varian
         is how much the estimate moved in the last refinement step (``coupled_solution``)."""
         if placement not in seen:
             t1 = time.perf_counter()
-            u, u_first = coupled_solution(_problem_with(base, _fractions(placement, h)), disc, options, data)
+            u, u_previous = coupled_solution(_problem_with(base, _fractions(placement, h)), disc, options, data)
             t2 = time.perf_counter()
             est, profile = posterior(u, data.E, data.fb, h, disc.m, problem.bc, placement, indicator.cubic_exact)
-            _, first = posterior(u_first, data.E, data.fb, h, disc.m, problem.bc, placement, indicator.cubic_exact)
-            floor = float(np.max(np.abs(profile - first)))
+            _, previous = posterior(u_previous, data.E, data.fb, h, disc.m, problem.bc, placement, indicator.cubic_exact)
+            floor = float(np.max(np.abs(profile - previous)))
             clock["solves"] += t2 - t1
             clock["estimates"] += time.perf_counter() - t2
             seen[placement] = (est, u, profile, floor)
@@ -163,7 +163,7 @@ def adapt(problem: model.Problem, method: str, delta, m: int, tol: float, varian
         return seen[placement][0] + seen[placement][3]
 
     first, _ = place(indicator, budget, rules)
-    widest = place(indicator, 0.0, rules)[0]
+    widest = longest_placement(rules, n) or ()
     timings["placement"] = time.perf_counter() - t0 - timings["indicator"]
     best = first if evaluate(first) <= budget else None
     source = indicator.sharpened(seen[first][1], data.E)
@@ -223,7 +223,9 @@ def adapt(problem: model.Problem, method: str, delta, m: int, tol: float, varian
             else:
                 short, lo, hi = trial, 0.0, 1.0
     if best and n <= TIGHTEN_MAX_INTERVALS:
-        best = _tighten(best, evaluate, budget, rules, n, seen)
+        start = len(seen)                       # each end moved inwards while the estimate holds
+        best = tighten(best, lambda trial: evaluate(trial) <= budget, rules,
+                       lambda: len(seen) - start < TIGHTEN_SOLVES)
     timings.update(solves=clock["solves"], estimates=clock["estimates"])
     met = best is not None
     chosen = best if met else min(seen, key=lambda p: seen[p][0] + seen[p][3])
@@ -243,27 +245,6 @@ def adapt(problem: model.Problem, method: str, delta, m: int, tol: float, varian
         _verify(result, disc, source, rules, budget, evaluate, seen)
     timings["total"] = time.perf_counter() - t0
     return result
-
-
-def _tighten(best, evaluate, budget: float, rules: Rules, n: int, seen):
-    """Each end moved inwards, by bisection on grid indices, while the a posteriori estimate stays
-    within the budget (a coupled solve per step, at most TIGHTEN_SOLVES; small grids only)."""
-    best = list(best)
-    start = len(seen)
-    for i in range(len(best)):
-        for side in (0, 1):
-            a, b = best[i]
-            good, bad = (a, b - rules.length + 1) if side == 0 else (b, a + rules.length - 1)
-            while abs(bad - good) > 1 and len(seen) - start < TIGHTEN_SOLVES:
-                mid = (good + bad) // 2
-                trial = list(best)
-                trial[i] = (mid, b) if side == 0 else (a, mid)
-                if evaluate(tuple(trial)) <= budget:
-                    good = mid
-                else:
-                    bad = mid
-            best[i] = (good, b) if side == 0 else (a, good)
-    return tuple(best)
 
 
 def _verify(result: Adapted, disc, source, rules, budget: float, evaluate, seen) -> None:

@@ -88,28 +88,31 @@ def level_set(indicator, t: float, rules: Rules):
     return close(intervals, rules, indicator.n)
 
 
-def _tighten(indicator, placement, budget: float, rules: Rules):
-    """Move each end inwards, by bisection on grid indices, while the predicted error stays ≤ budget."""
+def tighten(placement, passes, rules: Rules, go_on=lambda: True):
+    """Move each end inwards, by bisection on grid indices, while ``passes(trial)`` holds (and
+    ``go_on()``, a budget of trials): the predicted error on the way to a placement, the a
+    posteriori estimate (a solve each) at the end of the loop."""
     placement = list(placement)
     for i in range(len(placement)):
         for side in (0, 1):
             a, b = placement[i]
-            lo_lim = rules.left if i == 0 else placement[i - 1][1] + rules.gap
-            hi_lim = indicator.n - rules.right if i == len(placement) - 1 else placement[i + 1][0] - rules.gap
-            if side == 0:
-                good, bad = a, min(b - rules.length, hi_lim) + 1
-            else:
-                good, bad = b, max(a + rules.length, lo_lim) - 1
-            while abs(bad - good) > 1:
+            good, bad = (a, b - rules.length + 1) if side == 0 else (b, a + rules.length - 1)
+            while abs(bad - good) > 1 and go_on():
                 mid = (good + bad) // 2
                 trial = list(placement)
                 trial[i] = (mid, b) if side == 0 else (a, mid)
-                if predicted(indicator, trial) <= budget:
+                if passes(tuple(trial)):
                     good = mid
                 else:
                     bad = mid
             placement[i] = (good, b) if side == 0 else (a, good)
     return tuple(placement)
+
+
+def widest(rules: Rules, n: int):
+    """The longest placement the rules allow: one patch from the least distance of the left end to
+    that of the right end (None when the bar is too short for any)."""
+    return close([(rules.left, n - rules.right)], rules, n)
 
 
 def place(indicator, budget: float, rules: Rules):
@@ -119,13 +122,13 @@ def place(indicator, budget: float, rules: Rules):
         return (), predicted(indicator, ())
     rho = density(indicator)
     positive = rho[rho > 0]
-    widest = close([(rules.left, indicator.n - rules.right)], rules, indicator.n)
-    if widest is None or positive.size == 0:
-        return widest or (), predicted(indicator, widest or ())
-    if predicted(indicator, widest) > budget:
-        return widest, predicted(indicator, widest)
+    longest = widest(rules, indicator.n)
+    if longest is None or positive.size == 0:
+        return longest or (), predicted(indicator, longest or ())
+    if predicted(indicator, longest) > budget:
+        return longest, predicted(indicator, longest)
     lo, hi = np.log(positive.min()) - 1.0, np.log(positive.max())
-    best = widest
+    best = longest
     for _ in range(BISECTIONS):
         mid = (lo + hi) / 2
         trial = level_set(indicator, float(np.exp(mid)), rules)
@@ -135,7 +138,7 @@ def place(indicator, budget: float, rules: Rules):
             hi = mid
         if hi - lo < 1e-3:
             break
-    best = _tighten(indicator, best, budget, rules)
+    best = tighten(best, lambda trial: predicted(indicator, trial) <= budget, rules)
     return best, predicted(indicator, best)
 
 
