@@ -5,6 +5,11 @@ matrix is held in the ``scipy.linalg.solve_banded`` layout ``ab[u + i - j, j] = 
 rows exactly as the paper writes them (sections 5.2–5.4). The modulus is a constant (folded into
 the kernel's values) or the vector of nodal values E_k (docs/discretization.md), which the kernel's
 ``banded`` applies. No coefficient is typed here.
+
+While ``banded`` fills the band, the column stretches it writes on each diagonal are recorded
+(:attr:`System.extents`): a coupled system's wide diagonals are nonzero only near its patches, so
+products and the split into finite-difference runs read those stretches and never the zeros of
+the rest (``numeric.segmented``, ``numeric.solve.banded_product``).
 """
 from __future__ import annotations
 
@@ -29,6 +34,8 @@ class System:
     upper: int
     rhs: np.ndarray
     arithmetic: str
+    extents: tuple | None = None     # per diagonal of ab, the (j0, j1) column stretches written
+
 
     @property
     def size(self) -> int:
@@ -50,6 +57,44 @@ class System:
     def dense(self) -> np.ndarray:
         """Dense copy, for small diagnostics only."""
         return self.sparse().toarray()
+
+
+class _Recording:
+    """The band as a kernel's ``banded`` sees it: writes pass through to ``ab`` and their column
+    stretches are recorded per diagonal (:func:`assemble`)."""
+
+    def __init__(self, ab: np.ndarray):
+        self.ab = ab
+        self.writes: list[tuple[int, int, int]] = []
+
+    def __getitem__(self, key):
+        return self.ab[key]
+
+    def __setitem__(self, key, value) -> None:
+        self.ab[key] = value
+        d, cols = key
+        if isinstance(cols, slice):
+            j0, j1, _ = cols.indices(self.ab.shape[1])
+            if j1 > j0:
+                self.writes.append((int(d), j0, j1))
+            return
+        ds, js = np.broadcast_arrays(np.asarray(d, dtype=np.int64), np.asarray(cols, dtype=np.int64) % self.ab.shape[1])
+        for diagonal in np.unique(ds).tolist():         # scattered entries: their runs of columns
+            j = np.unique(js[ds == diagonal])
+            breaks = np.flatnonzero(np.diff(j) > 1) + 1
+            for run in np.split(j, breaks):
+                self.writes.append((diagonal, int(run[0]), int(run[-1]) + 1))
+
+    def extents(self) -> tuple:
+        """Per diagonal, the merged (j0, j1) stretches written, in column order."""
+        out = [[] for _ in range(self.ab.shape[0])]
+        for d, j0, j1 in sorted(self.writes):
+            spans = out[d]
+            if spans and j0 <= spans[-1][1]:
+                spans[-1] = (spans[-1][0], max(spans[-1][1], j1))
+            else:
+                spans.append((j0, j1))
+        return tuple(tuple(spans) for spans in out)
 
 
 def number_type(arithmetic: str, dps: int | None = None):
@@ -105,7 +150,8 @@ def assemble(kernel: ModuleType, sizes: tuple[int, ...], h, E, fb, g=0, u0=0, ul
     if dtype is object:
         ab[:] = conv(0)
         V = np.asarray(V, dtype=object)
-    kernel.banded(*sizes, V, moduli, ab)
+    recording = _Recording(ab)
+    kernel.banded(*sizes, V, moduli, recording)
     rhs = np.zeros(size, dtype=dtype)
     if dtype is object:
         rhs[:] = conv(0)
@@ -113,4 +159,4 @@ def assemble(kernel: ModuleType, sizes: tuple[int, ...], h, E, fb, g=0, u0=0, ul
     else:
         fb = np.asarray(fb, dtype=float)
     kernel.rhs(*sizes, fb, conv(g), conv(u0), conv(ul), rhs)
-    return System(kernel, sizes, h, ab, lower, upper, rhs, arithmetic)
+    return System(kernel, sizes, h, ab, lower, upper, rhs, arithmetic, recording.extents())

@@ -31,17 +31,21 @@ def _diagonal(ab: np.ndarray, upper: int, offset: int, start: int, stop: int) ->
     return np.array(ab[d, start + offset:stop + offset], dtype=float)
 
 
-def narrow_rows(ab: np.ndarray, lower: int, upper: int) -> np.ndarray:
-    """Boolean mask of the rows whose nonzeros all lie on the diagonals -1, 0, 1."""
+def narrow_rows(ab: np.ndarray, lower: int, upper: int, extents=None) -> np.ndarray:
+    """Boolean mask of the rows whose nonzeros all lie on the diagonals -1, 0, 1; with the
+    ``extents`` of the assembly (``numeric.assemble.System.extents``) from the stretches written on
+    the wide diagonals, without reading the band."""
     n = ab.shape[1]
     wide = np.zeros(n, dtype=bool)
     for d in range(lower + upper + 1):
         offset = upper - d                      # ab[d, j] = A[j - offset, j]
         if abs(offset) <= 1:
             continue
-        j0, j1 = max(0, offset), min(n, n + offset)
-        if j1 > j0:
-            wide[j0 - offset:j1 - offset] |= ab[d, j0:j1] != 0
+        spans = extents[d] if extents is not None else ((0, n),)
+        for c0, c1 in spans:
+            j0, j1 = max(c0, offset), min(c1, n + offset)
+            if j1 > j0:
+                wide[j0 - offset:j1 - offset] |= ab[d, j0:j1] != 0
     return ~wide
 
 
@@ -129,6 +133,80 @@ class _TridiagonalFactors:
         return x
 
 
+# A run is solved in flux form when each row sum vanishes to this many ulps of the row's diagonal.
+FLUX_ROW_SUM_ULPS = 16
+
+
+class _FluxChain:
+    """A finite-difference run s..t−1 solved in flux form, both of its links (s − 1, t) in the core.
+
+    Its rows are flux differences by construction (the generator writes a second-derivative term as
+    a sum of bonds, extensions §2): with w_{k+½} = −A[k, k+1] = −A[k+1, k],
+
+        w_{k−½}(u_k − u_{k−1}) − w_{k+½}(u_{k+1} − u_k) = b_k,
+
+    so the flux φ_{k+½} = w_{k+½}(u_{k+1} − u_k) is φ_{s−½} minus a running sum of b, and u a running
+    sum of φ/w: three cumulative sums, no elimination. The diagonal is not read: it is the sum of the
+    two weights, to rounding (:meth:`of` checks that it is). Eliminating the stored float diagonal
+    instead would solve a system whose row sums are that rounding, about eps E/h² per row, which the
+    bar's Green's function amplifies by up to N^{3/2} (10⁻⁷ at 10⁶ unknowns); in flux form the run
+    keeps its exact structure, the error of u is a few ulps of the running sums, and differences of
+    u (stresses, flux defects) keep their relative accuracy. Solves with u_{s−1} = u_t = 0, as
+    :class:`SegmentedLU` condenses a run.
+    """
+
+    def __init__(self, w: np.ndarray):
+        self.w = w                                  # w_{s−½}, ..., w_{t−½}
+        self.inv = 1.0 / w
+        self.C = np.cumsum(self.inv)                # C_j = Σ_{i ≤ j} 1/w_i
+
+    @classmethod
+    def of(cls, dl: np.ndarray, d: np.ndarray, du: np.ndarray, left: float, right: float):
+        """The flux form of the run with sub-, main and superdiagonal dl, d, du and the couplings
+        A[s, s−1] = ``left``, A[t−1, t] = ``right``, or None when the run is not a chain of flux
+        differences (asymmetric, a zero weight, or row sums beyond rounding)."""
+        if left == 0 or right == 0 or not np.array_equal(dl, du):
+            return None
+        w = np.empty(d.size + 1)
+        w[0], w[-1] = -left, -right
+        np.negative(du, out=w[1:-1])
+        if not w.all():
+            return None
+        defect = d - w[:-1]
+        defect -= w[1:]
+        if np.any(np.abs(defect) > FLUX_ROW_SUM_ULPS * np.finfo(float).eps * np.abs(d)):
+            return None
+        return cls(w)
+
+    def links(self) -> np.ndarray:
+        """Z = A_CC⁻¹ [A[s, s−1] e_0, A[t−1, t] e_last]: minus the run's response to u_{s−1} = 1 and to
+        u_t = 1, λ_j − 1 and −λ_j with λ_j = C_j / C_N. In closed form from the one running sum C,
+        so that the two responses add up to −1 to the last bit (the run then holds a constant
+        exactly) and their differences along the run are the increments 1/w_i that C summed;
+        :meth:`solve` would get each Z_j by cancelling two terms of size j."""
+        N = self.w.size - 1
+        Z = np.empty((N, 2), order="F")
+        np.multiply(self.C[:-1], 1.0 / self.C[-1], out=Z[:, 1])
+        np.subtract(Z[:, 1], 1.0, out=Z[:, 0])
+        np.negative(Z[:, 1], out=Z[:, 1])
+        return Z
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """y with A_CC y = rhs (u_{s−1} = u_t = 0): y_j = φ_{s−½} C_j − P_j, P_j = Σ_{1 ≤ i ≤ j} R_{i−1}/w_i,
+        R the running sum of rhs and φ_{s−½} = P_N / C_N from u_t = 0. A zero rhs gives y = 0 at once."""
+        rhs = np.asarray(rhs, dtype=float)
+        if rhs.ndim == 2:
+            return np.column_stack([self.solve(column) for column in rhs.T])
+        if not rhs.any():
+            return np.zeros(rhs.size)
+        R = np.cumsum(rhs)
+        R *= self.inv[1:]
+        P = np.cumsum(R, out=R)                     # P_1 .. P_N
+        y = self.C[:-1] * (P[-1] / self.C[-1])
+        y[1:] -= P[:-1]
+        return y
+
+
 class SegmentedLU:
     """Factors of a banded float64 matrix split into tridiagonal runs and a banded core.
 
@@ -145,11 +223,13 @@ class SegmentedLU:
     band is factored by gbtrf. Factor once, solve many (iterative refinement).
     """
 
-    def __init__(self, ab: np.ndarray, lower: int, upper: int):
+    def __init__(self, ab: np.ndarray, lower: int, upper: int, extents=None, flux: bool = False):
         n = ab.shape[1]
-        self.n, self.lower, self.upper = n, lower, upper
-        chains = _chains(narrow_rows(ab, lower, upper), ab, upper) if max(lower, upper) < SEGMENT_MIN_CHAIN else []
+        self.n, self.lower, self.upper, self.flux = n, lower, upper, flux
+        chains = _chains(narrow_rows(ab, lower, upper, extents), ab, upper) \
+            if max(lower, upper) < SEGMENT_MIN_CHAIN else []
         self.runs = []
+        self._zero_sum = None
         if chains:
             try:
                 self._factor_segmented(ab, chains)
@@ -197,17 +277,22 @@ class SegmentedLU:
             _copy_scaled(work[lower:, pos[c0]:pos[c0] + c1 - c0], ab, c0, c1, scale, upper)
         for s, t in chains:
             dl, dd, du = (_diagonal(ab, upper, o, s + (o < 0), t - (o > 0)) for o in (-1, 0, 1))
-            factors = _TridiagonalFactors(dl, dd, du)
             # The run's couplings A[s, s - 1] e_0 and A[t - 1, t] e_last to the core columns s - 1
             # and t (absent at the ends of the matrix), solved once: Z = A_CC⁻¹ [couplings].
             links = [col for col in (s - 1, t) if 0 <= col < n]
-            rhs = np.zeros((t - s, max(1, len(links))), order="F")
-            for c, col in enumerate(links):
-                if col < s:
-                    rhs[0, c] = _diagonal(ab, upper, -1, s, s + 1)[0]
-                else:
-                    rhs[-1, c] = _diagonal(ab, upper, 1, t - 1, t)[0]
-            Z = factors.solve(rhs)
+            coupling = {col: _diagonal(ab, upper, -1, s, s + 1)[0] if col < s else _diagonal(ab, upper, 1, t - 1, t)[0]
+                        for col in links}
+            factors = None
+            if self.flux and len(links) == 2:
+                factors = _FluxChain.of(dl, dd, du, coupling[s - 1], coupling[t])
+            factors = factors or _TridiagonalFactors(dl, dd, du)
+            if isinstance(factors, _FluxChain):
+                Z = factors.links()
+            else:
+                rhs = np.zeros((t - s, max(1, len(links))), order="F")
+                for c, col in enumerate(links):
+                    rhs[0 if col < s else -1, c] = coupling[col]
+                Z = factors.solve(rhs)
             # Core rows that touch the run, and the run's columns they touch (A_re).
             rows = np.concatenate((np.arange(max(0, s - upper), s), np.arange(t, min(n, t + lower))))
             rows = rows[in_core[rows]]
@@ -240,10 +325,57 @@ class SegmentedLU:
         x = np.empty(self.n)
         x[self.core] = xc
         for (s, t, factors, Z, links, prow, redge, A_re), y in zip(self.runs, partial):
-            for c, col in enumerate(links):
-                y -= Z[:, c] * x[col]
-            x[s:t] = y
+            out = x[s:t]
+            np.multiply(Z[:, 0], -x[links[0]], out=out) if links else out.fill(0.0)
+            for c in range(1, len(links)):
+                out -= Z[:, c] * x[links[c]]
+            out += y
         return x
+
+    def residual(self, ab: np.ndarray, b: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """b − A x in *difference form*, from the band ``ab`` the factors came from.
+
+        A row whose entries sum to zero (to rounding: every equilibrium, stress- and displacement-
+        matching row, whose stencils annihilate constants) is evaluated as Σ_{j≠i} a_ij (x_j − x_i),
+        which drops the rounding of its diagonal (a spurious spring to the ground of about
+        eps·|a_ii| per row) and keeps every term at the size of the differences of x instead of
+        |a_ij||x_j|; a run in flux form reads its fluxes w (x_{k+1} − x_k). The stored float rows,
+        summed plainly, leave noise of eps·E|u|/h² per row, which iterative refinement turns back
+        into an error of up to N^{3/2} eps; in difference form one refinement step brings a coupled
+        solve at 10⁶ unknowns to the accuracy of the cancellation-safe path. Other rows (a Dirichlet
+        row) are summed plainly."""
+        b = np.asarray(b, dtype=float)
+        out = b.copy()
+        n, lower, upper = self.n, self.lower, self.upper
+        rows = self.core
+        if self._zero_sum is None:
+            total, scale = np.zeros(rows.size), np.zeros(rows.size)
+            for d in range(lower + upper + 1):
+                cols = rows + upper - d
+                ok = (cols >= 0) & (cols < n)
+                a = np.where(ok, ab[d, np.clip(cols, 0, n - 1)], 0.0)
+                total += a
+                scale += np.abs(a)
+            self._zero_sum = np.abs(total) <= FLUX_ROW_SUM_ULPS * np.finfo(float).eps * scale
+        zero, xr = self._zero_sum, x[rows]
+        acc = np.zeros(rows.size)
+        for d in range(lower + upper + 1):
+            offset = upper - d                  # A[i, i + offset] = ab[d, i + offset]
+            cols = rows + offset
+            ok = (cols >= 0) & (cols < n)
+            a = np.where(ok, ab[d, np.clip(cols, 0, n - 1)], 0.0)
+            xc = x[np.clip(cols, 0, n - 1)]
+            acc += a * (np.where(zero, xc - xr, xc) if offset else np.where(zero, 0.0, xc))
+        out[rows] -= acc
+        for s, t, factors, *_ in self.runs:
+            if isinstance(factors, _FluxChain):
+                phi = factors.w * np.diff(x[s - 1:t + 1])          # w_{k+½} (x_{k+1} − x_k), k = s−1..t−1
+                out[s:t] -= phi[:-1] - phi[1:]
+            else:
+                for o in (-1, 0, 1):
+                    i0, i1 = max(s, -o), min(t, n - o)
+                    out[i0:i1] -= _diagonal(ab, upper, o, i0, i1) * x[i0 + o:i1 + o]
+        return out
 
 
 def uses_segmented(ab: np.ndarray, lower: int, upper: int) -> bool:

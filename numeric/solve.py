@@ -26,39 +26,47 @@ def solve_float(system: System) -> np.ndarray:
     return solve_banded_segmented(system.ab, system.lower, system.upper, system.rhs)
 
 
-def banded_product(ab: np.ndarray, lower: int, upper: int, x: np.ndarray) -> np.ndarray:
+def banded_product(ab: np.ndarray, lower: int, upper: int, x: np.ndarray, extents=None) -> np.ndarray:
     """A x for A in the solve_banded layout ab[upper + i − j, j] = A[i, j], diagonal by diagonal,
-    each over the stretch between its first and last nonzero (the wide diagonals of a coupled
-    system are nonzero only near its patches)."""
+    each over the stretches the assembly wrote on it (``extents``, ``numeric.assemble.System``), or
+    without them over the stretch between its first and last nonzero (the wide diagonals of a
+    coupled system are nonzero only near its patches)."""
     n = ab.shape[1]
     out = np.zeros(n)
     for d in range(lower + upper + 1):
         shift = d - upper                       # row i = j + shift
-        j0, j1 = max(0, -shift), min(n, n - shift)
-        if j0 >= j1:
-            continue
-        mask = ab[d, j0:j1] != 0
-        first = int(mask.argmax())
-        if mask[first]:
-            j0, j1 = j0 + first, j1 - int(mask[::-1].argmax())
-            out[j0 + shift:j1 + shift] += ab[d, j0:j1] * x[j0:j1]
+        lo, hi = max(0, -shift), min(n, n - shift)
+        if extents is not None:
+            spans = [(max(lo, j0), min(hi, j1)) for j0, j1 in extents[d]]
+        else:
+            mask = ab[d, lo:hi] != 0 if hi > lo else np.zeros(0, dtype=bool)
+            first = int(mask.argmax()) if mask.size else 0
+            spans = [(lo + first, hi - int(mask[::-1].argmax()))] if mask.size and mask[first] else []
+        for j0, j1 in spans:
+            if j1 > j0:
+                out[j0 + shift:j1 + shift] += ab[d, j0:j1] * x[j0:j1]
     return out
 
 
-def solve_refined_float(system: System, steps: int = 1, keep_previous: bool = False):
-    """float64 solve followed by ``steps`` of iterative refinement with float64 residuals: it does
-    not go below eps·cond, but it removes the growth of an unpivoted elimination (the forward error
-    of a coupled solve at 10⁶ unknowns drops by about three orders in one step). With
-    ``keep_previous`` the pair (refined, the iterate one step before)."""
-    from .segmented import SegmentedLU, uses_segmented
-    if not uses_segmented(system.ab, system.lower, system.upper):
-        x = solve_float(system)
-        return (x, x) if keep_previous else x
-    lu = SegmentedLU(system.ab, system.lower, system.upper)
-    previous = x = lu.solve(system.rhs)
-    for _ in range(steps):
-        previous, x = x, x + lu.solve(system.rhs - banded_product(system.ab, system.lower, system.upper, x))
-    return (x, previous) if keep_previous else x
+FLUX_STEPS = 2      # refinement steps of solve_flux_float
+
+
+def solve_flux_float(system: System) -> tuple:
+    """(x, x₁): the float64 solve for callers that read differences of u (the a posteriori
+    estimate of ``pdcouple.adapt``), and the iterate before its last refinement step.
+
+    The finite-difference runs are solved in flux form (``numeric.segmented._FluxChain``), the
+    banded core by LAPACK with row scaling, then FLUX_STEPS steps of iterative refinement with the
+    residual in difference form (:meth:`numeric.segmented.SegmentedLU.residual`): the first brings
+    the solve to the accuracy of the cancellation-safe path (at 10⁶ unknowns from errors of 10⁻⁸ to
+    10⁻¹⁵), the last tells how much of x is still rounding (x − x₁). The band is read only on the
+    stretches the assembly wrote (``system.extents``)."""
+    from .segmented import SegmentedLU
+    lu = SegmentedLU(system.ab, system.lower, system.upper, system.extents, flux=True)
+    x = previous = lu.solve(system.rhs)
+    for _ in range(FLUX_STEPS):
+        previous, x = x, x + lu.solve(lu.residual(system.ab, system.rhs, x))
+    return x, previous
 
 
 def solve_exact(system: System, use_flint: bool | None = None, progress=None) -> np.ndarray:

@@ -129,11 +129,11 @@ def nodal_modulus(problem: Problem, h: Fraction, n: int, options: SolverOptions)
     if options.arithmetic == "float64":
         with np.errstate(all="ignore"):
             values = evaluators.numpy(expr)(np.arange(n + 1) * float(h))
-        bad = np.flatnonzero(~(np.isfinite(values) & (values > 0)))
-        if bad.size:
+        if not (np.isfinite(values).all() and values.min() > 0):
+            bad = np.flatnonzero(~(np.isfinite(values) & (values > 0)))
             raise InputError("E", f"E(x) = {problem.E} must be positive and finite at every node in float64; it is "
                                   f"not at x = {int(bad[0]) * h}")
-        return values, (values, np.zeros_like(values))
+        return values, (values, np.zeros(values.shape))
     if options.arithmetic == "exact":
         f = evaluators.exact(expr, "arithmetic")
         values = np.array([f(k * h) for k in range(n + 1)], dtype=object)
@@ -172,9 +172,9 @@ def _finite(field: str, text: str, options: SolverOptions, data: NodalData) -> N
     """Refuse data that are not finite real numbers at the nodes (e.g. 1/x at 0, exp(1000 x))."""
     u = data.u if data.u is not None else []
     if options.arithmetic == "float64":
-        values = np.concatenate((data.fb, u, [data.g, data.u0, data.ul]))
-        bad = ~np.isfinite(values)
-        if bad.any():
+        parts = (np.asarray(data.fb, dtype=float), np.asarray(u, dtype=float), np.array([data.g, data.u0, data.ul], dtype=float))
+        if not all(np.isfinite(part).all() for part in parts):
+            bad = ~np.isfinite(np.concatenate(parts))
             raise InputError(field, f"{text!r} gives non-finite values in float64 at "
                                     f"{int(bad.sum())} of the nodes or boundary data "
                                     "(try arithmetic mpmath:50 or other data)")

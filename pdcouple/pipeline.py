@@ -60,16 +60,16 @@ def _factor_and_solve(system, options: SolverOptions, keep_factors: bool, need_s
 
 
 def solve_on_grid(problem: Problem, disc: Discretization, options: SolverOptions, data: NodalData,
-                  refine_steps: int = 0, keep_previous: bool = False):
+                  flux: bool = False):
     """The method's float solution on the grid nodes (no Δ), from nodal data already built; with
-    ``refine_steps`` of float64 iterative refinement (numeric.solve.solve_refined_float), and with
-    ``keep_previous`` also the iterate before the last step, as a pair (refined, previous)."""
-    from pdcouple.numeric.solve import solve_refined_float
+    ``flux`` the pair (u, u₀) of numeric.solve.solve_flux_float (finite-difference runs in flux
+    form, one correction step; u₀ before it)."""
+    from pdcouple.numeric.solve import solve_flux_float
     geo = geometry(problem, disc, options)
     system = _assemble(problem, disc, geo, data, options)
-    if refine_steps:
-        x, x0 = solve_refined_float(system, refine_steps, keep_previous=True)
-        return (system.to_grid(x), system.to_grid(x0)) if keep_previous else system.to_grid(x)
+    if flux:
+        x, x0 = solve_flux_float(system)
+        return system.to_grid(x), system.to_grid(x0)
     _, x = _factor_and_solve(system, options, keep_factors=False, need_solution=True)
     return system.to_grid(x)
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from fractions import Fraction
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import sympy as sp
 
@@ -41,16 +41,28 @@ def _horner(coeffs: list[Fraction]):
     return evaluate
 
 
+@lru_cache(maxsize=256)
+def _lambdified(expr: sp.Expr):
+    """The numpy function of x of an expression, generated once per expression."""
+    return sp.lambdify(x, expr, modules="numpy")
+
+
 class _Evaluators:
     """Callables of x for an expression: float64 (numpy), mpmath and exact rational."""
 
     text: str
 
     def numpy(self, expr: sp.Expr):
-        """A float64 vectorised callable of x."""
-        f = sp.lambdify(x, expr, modules="numpy")
+        """A float64 vectorised callable of x (a new array of the shape of its argument)."""
         import numpy as np
-        return lambda t: np.broadcast_to(np.asarray(f(t), dtype=float), np.shape(t)).copy()
+        f = _lambdified(expr)
+
+        def evaluate(t):
+            value = np.asarray(f(t), dtype=float)
+            if value is t or value.shape != np.shape(t):
+                return np.broadcast_to(value, np.shape(t)).copy()
+            return value
+        return evaluate
 
     def mpmath(self, expr: sp.Expr):
         return sp.lambdify(x, expr, modules="mpmath")

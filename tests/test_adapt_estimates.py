@@ -8,7 +8,7 @@ import pytest
 
 from pdcouple import model
 from pdcouple.adapt import loop
-from pdcouple.adapt.estimate import bond_flux, pd_rows, posterior, predicted
+from pdcouple.adapt.estimate import Bar, bond_flux, pd_rows, posterior, predicted
 from pdcouple.adapt.indicator import Indicator
 from pdcouple.loads import nodal_data
 from pdcouple.numeric.solve import banded_product
@@ -68,7 +68,7 @@ def test_posterior_effectivity_near_one(E, load, bc, method, traction, patches):
     u = loop.coupled_solution(trial, disc, options, data)[0]
     placement = tuple((int(a / disc.h), int(b / disc.h)) for a, b in patches)
     cubic = Indicator.build(problem, disc.h, disc.m).cubic_exact
-    est, profile = posterior(u, data.E, data.fb, disc.h, disc.m, bc, placement, cubic)
+    est, profile = posterior(u, Bar.of(data.E, data.fb, disc.h, u.size - 1, disc.m, bc, cubic), placement)
     true, _ = loop.true_error(trial, disc)
     assert true > 1e-9, "a case with a modeling error to estimate"
     assert 0.8 <= est / true <= 1.25
@@ -82,7 +82,7 @@ def test_posterior_is_at_the_noise_floor_when_the_patch_holds_the_defect_s_reach
     trial = loop._problem_with(problem, patches)
     u = loop.coupled_solution(trial, disc, options, data)[0]
     placement = tuple((int(a / disc.h), int(b / disc.h)) for a, b in patches)
-    est, _ = posterior(u, data.E, data.fb, disc.h, disc.m, "mixed", placement, True)
+    est, _ = posterior(u, Bar.of(data.E, data.fb, disc.h, u.size - 1, disc.m, "mixed", True), placement)
     assert loop.true_error(trial, disc)[0] < 1e-15 and est < 1e-11
 
 

@@ -232,10 +232,10 @@ def test_without_verify_the_figure_shows_the_estimate_only(tmp_path):
 
 
 def test_a_tolerance_that_cannot_be_met_exits_3_with_the_reason(tmp_path):
-    path = adapt_scene(tmp_path, adapt='tol = "1e-14"\nverify = false')
+    path = adapt_scene(tmp_path, adapt='tol = "1e-18"\nverify = false')
     status, out, err = run_cli([str(path), "--json", "--quiet"])
     assert status == 3
     (rec,) = json.loads(out)["results"]["adapt"]
-    assert rec["met"] is False and rec["patches"] and rec["estimated_error"] > 1e-14
+    assert rec["met"] is False and rec["patches"] and rec["estimated_error"] > 1e-18
     assert err.startswith("pdcouple: scene.toml: MSCM, neumann: ") and rec["reason"] in err
     assert err.count("\n") == 1

@@ -24,6 +24,7 @@ and E constant there) and the difference between the local and nonlocal Green's 
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from fractions import Fraction
 from functools import lru_cache
 
@@ -148,7 +149,56 @@ def pd_rows(u: np.ndarray, E: np.ndarray, h: Fraction, m: int, rows: np.ndarray)
     return out
 
 
-def posterior(u: np.ndarray, E_nodes, fb, h: Fraction, m: int, bc: str, patches, cubic_exact: bool) -> tuple:
+@dataclass(frozen=True)
+class Bar:
+    """What the a posteriori estimate reads of the bar, once per adaptation (it does not depend on the
+    placement): the nodal E_k and f_b, E_{k+½}, the compliance c_k = Σ_{j<k} h/E_{j+½} (the local
+    Green's function, module docstring) and the rows where D_q u can be nonzero (:func:`active_rows`)."""
+
+    E: np.ndarray
+    fb: np.ndarray
+    Ehalf: np.ndarray
+    compliance: np.ndarray
+    active: np.ndarray
+    h: Fraction
+    m: int
+    bc: str
+
+    @classmethod
+    def of(cls, E_nodes, fb, h: Fraction, n: int, m: int, bc: str, cubic_exact: bool) -> "Bar":
+        E = np.broadcast_to(np.asarray(E_nodes, dtype=float), (n + 1,))
+        Ehalf = 0.5 * (E[1:] + E[:-1])
+        compliance = np.concatenate(([0.0], np.cumsum(float(h) / Ehalf)))
+        return cls(E, np.broadcast_to(np.asarray(fb, dtype=float), (n + 1,)), Ehalf, compliance,
+                   active_rows(E_nodes, n, m, cubic_exact), h, m, bc)
+
+    @property
+    def n(self) -> int:
+        return self.E.size - 1
+
+
+def _rows_near(n: int, m: int, patches) -> tuple:
+    """(rows inside a patch, rows within 2m + 2 of an interface), both off the m rows at each end."""
+    inside, near = [], []
+    w = 2 * m + 2
+    for ka, kb in patches:
+        inside.append(np.arange(ka, kb + 1))
+        for k in (ka, kb):
+            near.append(np.arange(max(1, k - w), min(n, k + w + 1)))
+    inside = np.unique(np.concatenate(inside)) if inside else np.zeros(0, dtype=np.int64)
+    near = np.unique(np.concatenate(near)) if near else np.zeros(0, dtype=np.int64)
+    return inside, near[(near > m) & (near < n - m)]
+
+
+def _member(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Mask of the entries of ``a`` that are in the sorted array ``b``."""
+    if not b.size:
+        return np.zeros(a.size, dtype=bool)
+    i = np.minimum(np.searchsorted(b, a), b.size - 1)
+    return b[i] == a
+
+
+def posterior(u: np.ndarray, bar: Bar, patches) -> tuple:
     """(max |e|, e at the nodes) from the coupled solution u on the grid nodes.
 
     h r_k = h ((A_PD u)_k − f_b(x_k)), the residual of the PD row k at u, is taken in flux form where
@@ -156,45 +206,42 @@ def posterior(u: np.ndarray, E_nodes, fb, h: Fraction, m: int, bc: str, patches,
     from the patches (there the FD rows hold), Φ_{k−½} − Φ_{k+½} − h f_b(x_k) with the PD flux Φ on
     the rows within 2m + 2 nodes of an interface (there the coupling rows hold instead); directly
     on the rows within m of an end (the horizon shrinks); zero inside a patch, where the PD rows
-    hold, and on the rows where D_q u vanishes identically (:func:`active_rows`). Sums of flux
+    hold, and on the rows where D_q u vanishes identically (``bar.active``). Sums of flux
     differences telescope, so the rounding of u does not pile up over many rows. Then
-    F_{k+½} = Σ_{j > k} h r_j and e by the local Green's function (module docstring)."""
-    n = u.size - 1
-    E = np.broadcast_to(np.asarray(E_nodes, dtype=float), u.shape)
-    fbs = np.broadcast_to(np.asarray(fb, dtype=float), u.shape)
-    hf = float(h)
-    hr = np.zeros(n + 1)
-    inside = np.zeros(n + 1, dtype=bool)
-    near = np.zeros(n + 1, dtype=bool)
-    ends = np.zeros(n + 1, dtype=bool)
-    ends[1:m + 1] = ends[n - m:n] = True
-    w = 2 * m + 2
-    for ka, kb in patches:
-        inside[ka:kb + 1] = True
-        for k in (ka, kb):
-            near[max(1, k - w):min(n, k + w + 1)] = True
-    near &= ~ends
-    active = np.zeros(n + 1, dtype=bool)
-    active[active_rows(E_nodes, n, m, cubic_exact)] = True
-    plain = np.flatnonzero(active & ~inside & ~near & ~ends)
-    _flux_rows(hr, plain, bond_flux, u, E, h, m, local=True)
-    coupled = np.flatnonzero(near)
-    _flux_rows(hr, coupled, bond_flux, u, E, h, m, local=False)
-    hr[coupled] -= hf * fbs[coupled]
-    edge = np.flatnonzero(ends & (active | near | inside))
+    F_{k+½} = Σ_{j > k} h r_j and e by the local Green's function (module docstring), evaluated on
+    the window of rows where r ≠ 0: to its left F is the constant total and e = F c (c the
+    compliance), to its right F = 0 and e constant, so the cost is that of the window."""
+    n, m, hf, E, fbs = bar.n, bar.m, float(bar.h), bar.E, bar.fb
+    inside, near = _rows_near(n, m, patches)
+    active = bar.active
+    ends = np.concatenate((np.arange(1, min(m, n - 1) + 1), np.arange(max(m + 1, n - m), n)))
+    plain = active[~_member(active, inside) & ~_member(active, near) & (active > m) & (active < n - m)]
+    edge = ends[_member(ends, active) | _member(ends, inside)]
+    rows = np.unique(np.concatenate((plain, near, edge)))
+    if not rows.size:
+        return 0.0, np.zeros(n + 1)
+    k0, k1 = int(rows[0]), int(rows[-1])                # the window of rows k0..k1
+    hr = np.zeros(k1 - k0 + 1)
+    _flux_rows(hr, plain, k0, bond_flux, u, E, bar.h, m, local=True)
+    _flux_rows(hr, near, k0, bond_flux, u, E, bar.h, m, local=False)
+    hr[near - k0] -= hf * fbs[near]
     if edge.size:
-        hr[edge] = hf * (pd_rows(u, E, h, m, edge) - fbs[edge])
-    F = from_right(hr[1:])[:n]                  # F_{k+½} = Σ_{j > k} h r_j
-    Ehalf = 0.5 * (E[1:] + E[:-1])
-    e = _green(hf * F / Ehalf, bc, lambda: hf / Ehalf)
+        hr[edge - k0] = hf * (pd_rows(u, E, bar.h, m, edge) - fbs[edge])
+    F = from_right(hr)                          # F_{k+½} for the sections k = k0 − 1 .. k1
+    e = np.empty(n + 1)
+    c = bar.compliance
+    np.multiply(c[:k0], F[0], out=e[:k0])       # left of the window: e_k = F_total c_k
+    e[k0:k1 + 2] = e[k0 - 1] + np.cumsum(hf * F / bar.Ehalf[k0 - 1:k1 + 1])
+    e[k1 + 2:] = e[k1 + 1]
+    if bar.bc == "dirichlet":
+        e -= c * (e[-1] / c[-1])
     return float(np.max(np.abs(e))), e
 
 
-def _flux_rows(hr: np.ndarray, rows: np.ndarray, flux, u, E, h, m: int, local: bool) -> None:
-    """hr[k] = G_{k−½} − G_{k+½} on the rows, G the flux (defect when ``local``) at their sections."""
+def _flux_rows(hr: np.ndarray, rows: np.ndarray, k0: int, flux, u, E, h, m: int, local: bool) -> None:
+    """hr[k − k0] = G_{k−½} − G_{k+½} on the rows, G the flux (defect when ``local``) at their sections."""
     if not rows.size:
         return
     cuts = np.unique(np.concatenate((rows - 1, rows)))
-    values = np.zeros(u.size - 1)
-    values[cuts] = flux(u, E, h, m, cuts, local=local)
-    hr[rows] = values[rows - 1] - values[rows]
+    values = flux(u, E, h, m, cuts, local=local)
+    hr[rows - k0] = values[np.searchsorted(cuts, rows - 1)] - values[np.searchsorted(cuts, rows)]

@@ -52,7 +52,8 @@ class Indicator:
         from pdcouple.loads import problem_data, _modulus_expr
         n = int(problem.length / h)
         stride = max(1, -(-n // SAMPLES))
-        k = np.unique(np.concatenate((np.arange(0, n + 1, stride), [n])))
+        k = np.arange(0, n + 1, stride)
+        k = k if k[-1] == n else np.append(k, n)
         xs = k * float(h)
         data = problem_data(problem, "float64")
         E_expr = sp.Rational(problem.constant_E.numerator, problem.constant_E.denominator) \
@@ -72,20 +73,20 @@ class Indicator:
         cubic = poly is not None and poly.degree() <= 1
         return cls(k, xs, Es, sigma, eta, psi, src, h, n, m, problem.bc, cubic)
 
-    def sharpened(self, u: np.ndarray, E_nodes) -> "Indicator":
+    def sharpened(self, u: np.ndarray, bar) -> "Indicator":
         """The same samples with the sources of a solution u on the grid, discrete instead of Taylor:
         differences of the discrete flux defect (``pdcouple.adapt.estimate.bond_flux``) at the
         sections k_j + ½, and the PD rows themselves near the ends. No truncation, so they stay
         right where δ is not small against the scale on which E varies."""
         from dataclasses import replace
-        from .estimate import active_rows, bond_flux, pd_rows
-        E = np.broadcast_to(np.asarray(E_nodes, dtype=float), u.shape)
+        from .estimate import bond_flux, pd_rows
+        E = bar.E
         cuts = np.minimum(self.k, self.n - 1)
         psi = bond_flux(u, E, self.h, self.m, cuts)
         interior = _interior(self.k, self.n, self.m)
         src = np.where(interior, psi[:-1] - psi[1:], 0.0)
         active = np.zeros(self.n + 2, dtype=np.int64)
-        active[active_rows(E_nodes, self.n, self.m, self.cubic_exact) + 1] = 1
+        active[bar.active + 1] = 1
         counts = np.cumsum(active)                   # counts[k + 1] = active rows ≤ k
         src[counts[self.k[1:] + 1] == counts[self.k[:-1] + 1]] = 0.0   # no active row in (k_j, k_{j+1}]
         # what rounding u leaves in a difference of two fluxes (each ~ 2 eps E |u| / (m h)) is no source
@@ -113,13 +114,15 @@ def _interior(k: np.ndarray, n: int, m: int) -> np.ndarray:
 
 @lru_cache(maxsize=32)
 def _functions(E_expr, f_expr):
-    """D_q and Ψ_q to h⁴ on the local solution as numpy functions of (x, σ, q, h), derived once per (E, f_b)."""
+    """D_q and Ψ_q to h⁴ on the local solution as numpy functions of (x, σ, q, h), derived once per (E, f_b);
+    with common subexpressions evaluated once (the expansions repeat the derivatives of E many times:
+    ten times faster on the samples)."""
     import sympy as sp
     from pdcouple.symbolic import indicator as ind
     from pdcouple.symbolic.expressions import x as X
     args = (X, ind.sigma, ind.q, ind.h)
-    return (sp.lambdify(args, ind.local_source(E_expr, f_expr, ind.q, order=4), "numpy"),
-            sp.lambdify(args, ind.local_flux_defect(E_expr, f_expr, ind.q, order=4), "numpy"))
+    return (sp.lambdify(args, ind.local_source(E_expr, f_expr, ind.q, order=4), "numpy", cse=True),
+            sp.lambdify(args, ind.local_flux_defect(E_expr, f_expr, ind.q, order=4), "numpy", cse=True))
 
 
 def _stress(problem, data, E_expr, f_expr, xs, Es) -> np.ndarray:

@@ -2,7 +2,11 @@
 
 1. The indicator η = D_q on the local solution (``pdcouple.adapt.indicator``) gives an a priori error
    for any placement; :func:`pdcouple.adapt.placement.place` finds the shortest placement whose
-   predicted error, times the calibration c, is at most τ / SAFETY.
+   predicted error, times the calibration c, is at most τ / SAFETY; the first one is placed for
+   τ / (SAFETY · FIRST_MARGIN), since the leading Taylor terms and the interfaces, which η leaves
+   out, make the error up to about 1.7 times the prediction on the bundled and benchmark bars, so
+   that one solve confirms it (step 3 then finds a shorter one if the calibrated prediction says it
+   is more than a tenth shorter).
 2. That placement is solved (float64) and the a posteriori estimate at the coupled solution
    (``pdcouple.adapt.estimate.posterior``) computed; c becomes posterior / predicted, which
    corrects what the leading Taylor terms of η miss when δ is not small against the scale of E.
@@ -10,7 +14,9 @@
    :meth:`~pdcouple.adapt.indicator.Indicator.sharpened`). Repeat with the new c while it changes
    the placement by more than a tenth of its length (at most MAX_ITERATIONS solves), growing c
    past every calibration that failed, and keep the shortest placement whose posterior estimate is
-   ≤ τ / SAFETY. When the prediction is right (δ small against the scale of E) one solve does.
+   ≤ τ / SAFETY. When the prediction is right (δ small against the scale of E) one solve does; on
+   grids too large to tighten by solves (more than TIGHTEN_MAX_INTERVALS) the calibrated prediction
+   is trusted once a placement passes.
    Where the calibrated family jumps past the shortest placement (δ not small against the scale
    of E), a bisection along the growth from the nearest miss follows, and on small grids each end
    is then moved inwards while the estimate holds (a solve per step).
@@ -37,11 +43,12 @@ import numpy as np
 from pdcouple import model
 from pdcouple.symbolic.errors import InputError
 
-from .estimate import posterior, predicted
+from .estimate import Bar, posterior, predicted
 from .indicator import Indicator
 from .placement import Rules, between, length, place, tighten, widest as longest_placement
 
 SAFETY = 1.25
+FIRST_MARGIN = 2          # the first placement is predicted at budget / FIRST_MARGIN (module docstring)
 MAX_ITERATIONS = 10
 MAX_VERIFY = 4
 TIGHTEN_MAX_INTERVALS = 20000     # up to this grid size the ends are tightened by coupled solves
@@ -99,14 +106,15 @@ def _fractions(placement, h: Fraction):
 
 
 def coupled_solution(problem, disc, options, data) -> tuple:
-    """u_CM on the grid nodes (float64, two steps of iterative refinement: the a posteriori
-    estimate reads differences of u across the interfaces, which the growth of the plain
-    elimination would swamp at 10⁶ unknowns), and the iterate before the last step (how much the
-    estimate still moves is its noise floor); FDM where there is no patch."""
+    """(u_CM, u₀) on the grid nodes in float64: the finite-difference runs solved in flux form and one
+    correction step (``numeric.solve.solve_flux_float``; the a posteriori estimate reads differences
+    of u across the interfaces, which an elimination of the stored float rows would swamp at 10⁶
+    unknowns), u₀ the solve before that step (how much the estimate still moves is its noise floor);
+    FDM where there is no patch."""
     from pdcouple.pipeline import solve_on_grid
     if not problem.patches:
         disc = model.Discretization(method="FDM", delta=disc.h, m=1)
-    return solve_on_grid(problem, disc, options, data, refine_steps=2, keep_previous=True)
+    return solve_on_grid(problem, disc, options, data, flux=True)
 
 
 def true_error(problem, disc) -> tuple:
@@ -139,6 +147,7 @@ def adapt(problem: model.Problem, method: str, delta, m: int, tol: float, varian
     indicator = Indicator.build(base, h, disc.m)
     rules = Rules.of(method, problem.bc, disc.m, disc.kernel_variant)
     data = nodal_data(base, h, n, options)
+    bar = Bar.of(data.E, data.fb, h, n, disc.m, problem.bc, indicator.cubic_exact)
     timings["indicator"] = time.perf_counter() - t0
     budget = tol / SAFETY
     iterations, seen = [], {}
@@ -151,8 +160,8 @@ def adapt(problem: model.Problem, method: str, delta, m: int, tol: float, varian
             t1 = time.perf_counter()
             u, u_previous = coupled_solution(_problem_with(base, _fractions(placement, h)), disc, options, data)
             t2 = time.perf_counter()
-            est, profile = posterior(u, data.E, data.fb, h, disc.m, problem.bc, placement, indicator.cubic_exact)
-            _, previous = posterior(u_previous, data.E, data.fb, h, disc.m, problem.bc, placement, indicator.cubic_exact)
+            est, profile = posterior(u, bar, placement)
+            _, previous = posterior(u_previous, bar, placement)
             floor = float(np.max(np.abs(profile - previous)))
             clock["solves"] += t2 - t1
             clock["estimates"] += time.perf_counter() - t2
@@ -162,11 +171,11 @@ def adapt(problem: model.Problem, method: str, delta, m: int, tol: float, varian
                                "noise_floor": floor})
         return seen[placement][0] + seen[placement][3]
 
-    first, _ = place(indicator, budget, rules)
+    first, _ = place(indicator, budget / FIRST_MARGIN, rules)
     widest = longest_placement(rules, n) or ()
     timings["placement"] = time.perf_counter() - t0 - timings["indicator"]
     best = first if evaluate(first) <= budget else None
-    source = indicator.sharpened(seen[first][1], data.E)
+    source = indicator.sharpened(seen[first][1], bar)
     pred = predicted(source, first)
     scale = seen[first][0] / pred if pred > 0 and seen[first][0] > 0 else 1.0
     low, high = 0.0, (scale if best is not None else None)   # largest failing, smallest passing calibration
@@ -195,8 +204,8 @@ def adapt(problem: model.Problem, method: str, delta, m: int, tol: float, varian
         if high is None:
             scale = max(4 * scale, calibrated or 0.0)        # nothing passed yet: grow
         elif low == 0.0:
-            if seen[best][0] + seen[best][3] > budget / 2:
-                break                           # the best is close to the budget: nothing much shorter
+            if seen[best][0] + seen[best][3] > budget / 2 or n > TIGHTEN_MAX_INTERVALS:
+                break                           # close to the budget, or the calibrated prediction trusted
             scale = high / 4                    # far below it: look for shorter patches
         elif high / low < 1.05:
             break
