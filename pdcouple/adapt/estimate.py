@@ -10,9 +10,11 @@ in 1D) the error is
 
     e(x) = ∫_0^x (F(t) + C) / E(t) dt,   C = 0 (mixed: no flux at ℓ), C = −∫F/E / ∫1/E (Dirichlet).
 
-:func:`profile` is this integral (trapezoid); :func:`predicted` feeds it the indicator Ψ on the
-local solution (a priori, for the placement); :func:`posterior` the discrete flux defect of the
-coupled solution itself (a posteriori),
+:class:`Profile` is this integral, held on the window where F is not constant (left of it F is
+the total of the sources, right of it zero: e is then a multiple of the compliance ∫1/E, or
+constant), so that its cost is that of the window and not of the bar; :func:`predicted` feeds it
+the indicator Ψ on the local solution (a priori, for the placement, trapezoid on the samples);
+:func:`posterior` the discrete flux defect of the coupled solution itself (a posteriori),
 
     F_{k+½} = h Σ_{bonds i ≤ k < l, l − i ≤ q} ω_{l−i}/((l − i) h) · (E_i + E_l)/(q h)² · (u_l − u_i) − (same, q = 1),
 
@@ -36,27 +38,70 @@ def from_right(values: np.ndarray) -> np.ndarray:
     return np.concatenate((np.cumsum(values[::-1])[::-1], [0.0]))
 
 
-def _green(steps: np.ndarray, bc: str, compliance) -> np.ndarray:
-    """e from its increments; for Dirichlet minus the multiple of ∫1/E (``compliance()``, its
-    increments) that makes e(ℓ) = 0 (module docstring)."""
-    e = np.concatenate(([0.0], np.cumsum(steps)))
+@dataclass(frozen=True)
+class Profile:
+    """e at the points 0..N of a grid (the nodes, or the indicator's samples) for a flux F that is a
+    constant F_total left of a window of points p0..p1 and zero right of it: e = F_total c left of
+    the window and e(p1) right of it, minus α c for Dirichlet (α = e_N / c_N makes e_N = 0), c the
+    compliance ∫1/E at the points (module docstring). Only the window is stored
+    (:func:`windowed`); outside it e is linear in c, which grows monotonically from 0, so the
+    largest |e| on the grid is on the window."""
+
+    c: np.ndarray
+    p0: int
+    F_total: float
+    window: np.ndarray            # e at the points p0..p1
+    alpha: float
+
+    @property
+    def max(self) -> float:
+        return float(np.max(np.abs(self.window)))
+
+    def full(self) -> np.ndarray:
+        """e at every point."""
+        p0, p1 = self.p0, self.p0 + self.window.size - 1
+        e = np.empty(self.c.size)
+        np.multiply(self.c[:p0], self.F_total - self.alpha, out=e[:p0])
+        e[p0:p1 + 1] = self.window
+        e[p1 + 1:] = self.window[-1] - self.alpha * (self.c[p1 + 1:] - self.c[p1])
+        return e
+
+    def max_difference(self, other: "Profile") -> float:
+        """max |e − e_other| over the grid (both linear in F, so on the window too), for two profiles
+        of one window (one placement)."""
+        if (self.p0, self.window.size) != (other.p0, other.window.size):
+            return float(np.max(np.abs(self.full() - other.full())))
+        return float(np.max(np.abs(self.window - other.window)))
+
+
+def windowed(steps: np.ndarray, p0: int, F_total: float, c: np.ndarray, bc: str) -> Profile:
+    """The profile with e(p0) = F_total c(p0) and the increments e(p + 1) − e(p) = ``steps`` on the
+    window from p0, where the flux is not constant (module docstring)."""
+    window = np.empty(steps.size + 1)
+    window[0] = F_total * c[p0]
+    np.cumsum(steps, out=window[1:])
+    window[1:] += window[0]
+    alpha = 0.0
     if bc == "dirichlet":
-        c = np.concatenate(([0.0], np.cumsum(compliance())))
-        e = e - c * (e[-1] / c[-1])
-    return e
-
-
-def profile(x: np.ndarray, flux: np.ndarray, E: np.ndarray, bc: str) -> np.ndarray:
-    """e at the points x from the flux defect and E there (trapezoid; module docstring)."""
-    w = np.diff(x)
-    g = flux / E
-    return _green(w * (g[1:] + g[:-1]) / 2, bc, lambda: w * (1 / E[1:] + 1 / E[:-1]) / 2)
+        alpha = window[-1] / c[-1]
+        window -= alpha * c[p0:p0 + window.size]
+    return Profile(c, p0, F_total, window, alpha)
 
 
 def predicted(indicator, patches) -> float:
-    """max |e| from the indicator's sources outside the patches: F(x_j) = Σ_{i ≥ j} source_i."""
-    flux = from_right(np.where(indicator.outside(patches), indicator.source, 0.0))
-    return float(np.max(np.abs(profile(indicator.x, flux, indicator.E, indicator.bc))))
+    """max |e| from the indicator's sources outside the patches: F(x_j) = Σ_{i ≥ j} source_i, on the
+    window of the sample intervals that have a source (trapezoid; module docstring)."""
+    nonzero = indicator.nonzero
+    keep = nonzero[indicator.outside(patches, nonzero)]
+    if not keep.size:
+        return 0.0
+    i0, i1 = int(keep[0]), int(keep[-1])
+    src = np.zeros(i1 - i0 + 1)
+    src[keep - i0] = indicator.source[keep]
+    F = from_right(src)                         # at the samples i0..i1 + 1
+    g = F / indicator.E[i0:i1 + 2]
+    steps = np.diff(indicator.x[i0:i1 + 2]) * (g[1:] + g[:-1]) / 2
+    return windowed(steps, i0, float(F[0]), indicator.compliance, indicator.bc).max
 
 
 @lru_cache(maxsize=None)
@@ -199,7 +244,7 @@ def _member(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def posterior(u: np.ndarray, bar: Bar, patches) -> tuple:
-    """(max |e|, e at the nodes) from the coupled solution u on the grid nodes.
+    """(max |e|, the :class:`Profile` of e at the nodes) from the coupled solution u on the grid nodes.
 
     h r_k = h ((A_PD u)_k − f_b(x_k)), the residual of the PD row k at u, is taken in flux form where
     the horizon is m: Ψ_{k−½} − Ψ_{k+½} with the flux defect Ψ on the finite-difference rows away
@@ -208,9 +253,8 @@ def posterior(u: np.ndarray, bar: Bar, patches) -> tuple:
     on the rows within m of an end (the horizon shrinks); zero inside a patch, where the PD rows
     hold, and on the rows where D_q u vanishes identically (``bar.active``). Sums of flux
     differences telescope, so the rounding of u does not pile up over many rows. Then
-    F_{k+½} = Σ_{j > k} h r_j and e by the local Green's function (module docstring), evaluated on
-    the window of rows where r ≠ 0: to its left F is the constant total and e = F c (c the
-    compliance), to its right F = 0 and e constant, so the cost is that of the window."""
+    F_{k+½} = Σ_{j > k} h r_j and e by the local Green's function (module docstring), on the window
+    of rows where r ≠ 0 (:class:`Profile`), so the cost is that of the window."""
     n, m, hf, E, fbs = bar.n, bar.m, float(bar.h), bar.E, bar.fb
     inside, near = _rows_near(n, m, patches)
     active = bar.active
@@ -219,7 +263,7 @@ def posterior(u: np.ndarray, bar: Bar, patches) -> tuple:
     edge = ends[_member(ends, active) | _member(ends, inside)]
     rows = np.unique(np.concatenate((plain, near, edge)))
     if not rows.size:
-        return 0.0, np.zeros(n + 1)
+        return 0.0, windowed(np.zeros(0), 0, 0.0, bar.compliance, bar.bc)
     k0, k1 = int(rows[0]), int(rows[-1])                # the window of rows k0..k1
     hr = np.zeros(k1 - k0 + 1)
     _flux_rows(hr, plain, k0, bond_flux, u, E, bar.h, m, local=True)
@@ -227,15 +271,9 @@ def posterior(u: np.ndarray, bar: Bar, patches) -> tuple:
     hr[near - k0] -= hf * fbs[near]
     if edge.size:
         hr[edge - k0] = hf * (pd_rows(u, E, bar.h, m, edge) - fbs[edge])
-    F = from_right(hr)                          # F_{k+½} for the sections k = k0 − 1 .. k1
-    e = np.empty(n + 1)
-    c = bar.compliance
-    np.multiply(c[:k0], F[0], out=e[:k0])       # left of the window: e_k = F_total c_k
-    e[k0:k1 + 2] = e[k0 - 1] + np.cumsum(hf * F / bar.Ehalf[k0 - 1:k1 + 1])
-    e[k1 + 2:] = e[k1 + 1]
-    if bar.bc == "dirichlet":
-        e -= c * (e[-1] / c[-1])
-    return float(np.max(np.abs(e))), e
+    F = from_right(hr)                          # F_{k+½} for the sections k = k0 − 1 .. k1 (F = 0 at k1)
+    profile = windowed(hf * F[:-1] / bar.Ehalf[k0 - 1:k1], k0 - 1, float(F[0]), bar.compliance, bar.bc)
+    return profile.max, profile
 
 
 def _flux_rows(hr: np.ndarray, rows: np.ndarray, k0: int, flux, u, E, h, m: int, local: bool) -> None:

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from fractions import Fraction
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -99,12 +99,24 @@ class Indicator:
                 src[j] = float(self.h) * float(np.sum(d))
         return replace(self, psi=psi, source=src)
 
-    def outside(self, patches) -> np.ndarray:
-        """Mask of the sample intervals where the coupled model uses FD rows (outside every patch)."""
-        out = np.ones(self.k.size - 1, dtype=bool)
+    def outside(self, patches, at: np.ndarray | None = None) -> np.ndarray:
+        """Mask of the sample intervals (all, or those ``at``) where the coupled model uses FD rows
+        (outside every patch)."""
+        j = np.arange(self.k.size - 1) if at is None else at
+        out = np.ones(j.size, dtype=bool)
         for ka, kb in patches:
-            out &= (self.k[1:] <= ka) | (self.k[:-1] >= kb)
+            out &= (self.k[j + 1] <= ka) | (self.k[j] >= kb)
         return out
+
+    @cached_property
+    def nonzero(self) -> np.ndarray:
+        """The sample intervals with a source."""
+        return np.flatnonzero(self.source)
+
+    @cached_property
+    def compliance(self) -> np.ndarray:
+        """∫1/E from 0 to each sample (trapezoid)."""
+        return np.concatenate(([0.0], np.cumsum(np.diff(self.x) * (1 / self.E[1:] + 1 / self.E[:-1]) / 2)))
 
 
 def _interior(k: np.ndarray, n: int, m: int) -> np.ndarray:

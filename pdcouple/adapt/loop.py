@@ -74,7 +74,7 @@ class Adapted:
     timings: dict
     indicator: Indicator
     u: object = None
-    error_profile: object = None
+    estimate: object = None       # the Profile of the estimated e (pdcouple.adapt.estimate)
     true_error: float | None = None
     true_profile: object = None
     verified: bool = False
@@ -84,6 +84,11 @@ class Adapted:
         """The JSON object of ``pdcouple adapt`` (:func:`pdcouple.adapt.cli.record`)."""
         from .cli import record
         return record(self)
+
+    @property
+    def error_profile(self):
+        """The estimated e at the grid nodes (None before an estimate)."""
+        return None if self.estimate is None else self.estimate.full()
 
     @property
     def nonlocal_fraction(self) -> float:
@@ -162,7 +167,7 @@ def adapt(problem: model.Problem, method: str, delta, m: int, tol: float, varian
             t2 = time.perf_counter()
             est, profile = posterior(u, bar, placement)
             _, previous = posterior(u_previous, bar, placement)
-            floor = float(np.max(np.abs(profile - previous)))
+            floor = profile.max_difference(previous)
             clock["solves"] += t2 - t1
             clock["estimates"] += time.perf_counter() - t2
             seen[placement] = (est, u, profile, floor)
@@ -265,7 +270,7 @@ def _verify(result: Adapted, disc, source, rules, budget: float, evaluate, seen)
     for _ in range(MAX_VERIFY):
         evaluate(placement)
         true, profile = true_error(_problem_with(result.problem, _fractions(placement, h)), disc)
-        result.estimated_error, result.u, result.error_profile, result.noise_floor = seen[placement]
+        result.estimated_error, result.u, result.estimate, result.noise_floor = seen[placement]
         result.patches = _fractions(placement, h)
         result.predicted_error = predicted(result.indicator, placement)
         result.true_error, result.true_profile, result.verified = true, profile, True
