@@ -19,14 +19,21 @@ are needed. Four cases, each in a fresh child process:
   ``adapt`` first: the cost of the final coupled solve alone, so B over it bounds the ratio a loop
   of one solve with no other work could reach.
 * ``fine`` (B): what one fine solve costs in float64: the nodal data (``pdcouple.loads.nodal_data``)
-  and ``pdcouple.pipeline.solve_on_grid`` with PD on the whole bar (assembly + banded solve).
+  and ``pdcouple.pipeline.solve_on_grid`` with PD on the whole bar (assembly + banded solve). Its
+  error against the cancellation-safe PD solution is reported (untimed): about 4·10⁻⁶ here, 400 τ,
+  so this solve cannot tell whether τ is met.
+* ``fine_refined`` (B′): the same fine solve brought to the accuracy of the loop's coupled solves:
+  ``solve_on_grid(..., flux=True)``, the solver the loop uses (``numeric.solve.solve_flux_float``:
+  two refinement steps with the residual in difference form), on PD everywhere. Its error is
+  reported too. The target is read against B′, a fine solve that can check τ; B/A is printed
+  beside it.
 * ``fine_stable`` (context, not in the ratio): ``pdcouple.solve`` of PD everywhere with the stable
   Δ against the FDM reference, the end-to-end path of ``pdcouple solve``.
 
 Before the clock starts each child runs the same steps on a bar of about 10⁴ unknowns with the same
 E(x) and load (``setup_s``): kernels, the parsed E(x) and load and the symbolic indicator (derived
 once per (E, f_b)) are then cached. Times are the best of ``--repeat``. The ratio B/A is the saving
-of adaptivity (target ≥ 5).
+of adaptivity against a float64 solve that cannot resolve τ, B′/A against one that can (target ≥ 5).
 
     python benchmarks/bench_adapt.py             # 10⁶ unknowns (about a minute, < 1 GB per child)
     python benchmarks/bench_adapt.py --quick     # 10⁴ unknowns, in-process (seconds): adapt_quick.*
@@ -51,7 +58,7 @@ E_TEXT = f"1 - (3/5)*exp(-{K}*(x - 17/10)**2)"
 BODY_FORCE, TRACTION = "0", 1
 FULL_N, QUICK_N, WARM_N = 10**6, 10**4, 10**4
 TOL_FULL, TOL_QUICK = 1e-8, 1e-4          # the errors without patches: ≈ 9.5e-8 and ≈ 5.8e-4
-CASES = ("adapt", "coupled_once", "fine", "fine_stable")
+CASES = ("adapt", "coupled_once", "fine", "fine_refined", "fine_stable")
 PROFILE_LINES = 25
 
 
@@ -78,6 +85,27 @@ def fine_once(prob, p: int):
     disc = model.Discretization(method="PD", delta=Fraction(M, p), m=M)
     options = model.SolverOptions(delta_method="naive")
     return solve_on_grid(prob, disc, options, nodal_data(prob, disc.h, 3 * p, options))
+
+
+def fine_refined_once(prob, p: int):
+    """u_PD on the grid as accurate as the loop's coupled solves: nodal data, assembly, banded solve and
+    two refinement steps in difference form (``solve_on_grid(..., flux=True)``)."""
+    from pdcouple import model
+    from pdcouple.loads import nodal_data
+    from pdcouple.pipeline import solve_on_grid
+    disc = model.Discretization(method="PD", delta=Fraction(M, p), m=M)
+    options = model.SolverOptions(delta_method="naive")
+    return solve_on_grid(prob, disc, options, nodal_data(prob, disc.h, 3 * p, options), flux=True)[0]
+
+
+def fine_error(prob, p: int, u) -> float:
+    """max |u − u_PD| against the cancellation-safe (double-double refined) PD solution."""
+    import numpy as np
+    from pdcouple import model
+    from pdcouple.pipeline import solve_reference
+    reference = solve_reference(prob, Fraction(1, p), model.SolverOptions(reference="PD"), m=M)
+    hi, lo = reference.u_dd
+    return float(np.max(np.abs((np.asarray(u) - hi) - lo)))
 
 
 def coupled_setup(prob, p: int, tol: float):
@@ -111,12 +139,13 @@ def true_error(prob, patches, p: int) -> float:
 
 
 def warm_up(prob) -> float:
-    """adapt (τ a quarter of the no-patch error there), the fine solve and pdcouple.solve of PD once on a
+    """adapt (τ a quarter of the no-patch error there), the fine solves and pdcouple.solve of PD once on a
     bar of about WARM_N unknowns."""
     t0 = time.perf_counter()
     p = intervals(WARM_N)
     adapt_once(prob, p, true_error(prob, (), p) / 4)
     fine_once(prob, p)
+    fine_refined_once(prob, p)
     fine_stable_once(p)
     return time.perf_counter() - t0
 
@@ -150,6 +179,7 @@ def measure(name: str, n_target: int, repeat: int, tol: float, profile: bool = F
     if name == "coupled_once":
         trial, disc, options = coupled_setup(prob, p, tol)
     runs = {"adapt": lambda: adapt_once(prob, p, tol), "fine": lambda: fine_once(prob, p),
+            "fine_refined": lambda: fine_refined_once(prob, p),
             "coupled_once": lambda: coupled_once(trial, disc, options, p), "fine_stable": lambda: fine_stable_once(p)}
     best = result = None
     for _ in range(repeat):
@@ -184,8 +214,10 @@ def measure(name: str, n_target: int, repeat: int, tol: float, profile: bool = F
             row["naive_difference"] = float(np.max(np.abs(np.asarray(res.u) - fine_once(prob, p))))
         if profile:
             row["profile"] = _profile(lambda: adapt_once(prob, p, tol))
-    elif name in ("fine", "coupled_once"):
-        row["dofs"] = int(result.size) if name == "fine" else model_unknowns(trial, disc)
+    elif name in ("fine", "fine_refined", "coupled_once"):
+        row["dofs"] = int(result.size) if name != "coupled_once" else model_unknowns(trial, disc)
+        if name != "coupled_once":
+            row["error_vs_stable_pd"] = fine_error(prob, p, result)
         if name == "coupled_once":
             row["patches"] = [[str(pa.a), str(pa.b)] for pa in trial.patches]
             row["patch_nodes"] = sum(int((pa.b - pa.a) * p) for pa in trial.patches)
@@ -240,23 +272,28 @@ def main(argv=None) -> int:
         rows.append(row)
         print(f"  {name:11s} N={n:.0e}  {fmt(row.get('time_s'))} s  {row.get('status')}", file=sys.stderr, flush=True)
     by = {r["case"]: r for r in rows}
-    a, b = by["adapt"].get("time_s"), by["fine"].get("time_s")
+    a, b, b2 = by["adapt"].get("time_s"), by["fine"].get("time_s"), by["fine_refined"].get("time_s")
     ratio = b / a if a and b else None
+    ratio_refined = b2 / a if a and b2 else None
     ad = by["adapt"]
     for r in rows:
         r["fine_over_this"] = b / r["time_s"] if b and r.get("time_s") else None
+        r["refined_over_this"] = b2 / r["time_s"] if b2 and r.get("time_s") else None
     print(f"## Adaptivity cost (MSCM, m = 8, E(x) = {E_TEXT}, τ = {tol:g})\n")
-    print(markdown_table(rows, ["case", "dofs", "time_s", "fine_over_this", "coupled_solves", "indicator_s", "placement_s", "solves_s",
+    print(markdown_table(rows, ["case", "dofs", "time_s", "fine_over_this", "refined_over_this", "error_vs_stable_pd",
+                                "coupled_solves", "indicator_s", "placement_s", "solves_s",
                                 "estimates_s", "patch_nodes", "setup_s", "peak_rss_mb", "status"],
-                         ["case", "N", "time s", "fine / case", "coupled solves", "indicator s", "placement s", "solves s",
-                          "estimates s", "patch nodes", "setup s", "peak RSS MB", "status"]))
+                         ["case", "N", "time s", "B / case", "B′ / case", "error of u_PD", "coupled solves", "indicator s",
+                          "placement s", "solves s", "estimates s", "patch nodes", "setup s", "peak RSS MB", "status"]))
     if "true_error" in ad:
         print(f"\nτ = {tol:g}; without patches ‖u_FDM − u_PD‖∞ = {ad['no_patch_error']:.3g}; accepted patches "
               f"{ad['patches']} (nonlocal fraction {ad['nonlocal_fraction']:.2e}); estimated {ad['estimated_error']:.3g}, "
               f"true (cancellation-safe) {ad['true_error']:.3g}: tolerance {'met' if ad['verified_met'] else 'NOT met'}; "
               f"the plain float64 difference of the two solutions is {fmt(ad.get('naive_difference'))}")
-    print(f"\nratio B/A (fine PD solve over adapt + final coupled solve): {ratio:.2f} (target ≥ 5)"
-          if ratio else "\nratio B/A: n/a")
+    print(f"\nratio B′/A (fine PD solve to the loop's accuracy over adapt + final coupled solve): {ratio_refined:.2f} "
+          f"(target ≥ 5)" if ratio_refined else "\nratio B′/A: n/a")
+    print(f"ratio B/A (plain float64 fine PD solve, which cannot resolve τ, over the same): {ratio:.2f}"
+          if ratio else "ratio B/A: n/a")
     once = by.get("coupled_once", {}).get("time_s")
     ceiling = b / once if b and once else None
     if ceiling:
@@ -267,7 +304,8 @@ def main(argv=None) -> int:
             for fn, calls, own, cum in r["profile"]:
                 print(f"  {cum:8.3f} {own:8.3f} {calls:6d}  {fn}", file=sys.stderr)
     meta = {"unknowns": n, "m": M, "method": METHOD, "E": E_TEXT, "body_force": BODY_FORCE, "traction": TRACTION,
-            "tol": tol, "ratio_fine_over_adapt": ratio, "ratio_fine_over_one_coupled_solve": ceiling, "target": 5,
+            "tol": tol, "ratio_fine_over_adapt": ratio, "ratio_refined_fine_over_adapt": ratio_refined,
+            "ratio_fine_over_one_coupled_solve": ceiling, "target": 5, "target_read_against": "fine_refined",
             "commit": commit(), "quick": args.quick, "repeat": args.repeat,
             "tolerance_verified": ad.get("verified_met")}
     csv_path, json_path = write_results("adapt_quick" if args.quick else "adapt", rows, args.out, meta)

@@ -31,35 +31,67 @@ def _diagonal(ab: np.ndarray, upper: int, offset: int, start: int, stop: int) ->
     return np.array(ab[d, start + offset:stop + offset], dtype=float)
 
 
-def narrow_rows(ab: np.ndarray, lower: int, upper: int, extents=None) -> np.ndarray:
-    """Boolean mask of the rows whose nonzeros all lie on the diagonals -1, 0, 1; with the
-    ``extents`` of the assembly (``numeric.assemble.System.extents``) from the stretches written on
-    the wide diagonals, without reading the band."""
+def narrow_rows(ab: np.ndarray, lower: int, upper: int) -> np.ndarray:
+    """Boolean mask of the rows whose nonzeros all lie on the diagonals -1, 0, 1."""
     n = ab.shape[1]
-    wide = np.zeros(n, dtype=bool)
+    narrow = np.ones(n, dtype=bool)
+    for s, t in _wide_intervals(ab, lower, upper):
+        narrow[s:t] = False
+    return narrow
+
+
+def _wide_intervals(ab: np.ndarray, lower: int, upper: int, extents=None) -> list[tuple[int, int]]:
+    """The sorted, merged intervals [s, t) of rows with a nonzero off the diagonals -1, 0, 1; with the
+    ``extents`` of the assembly (``numeric.assemble.System.extents``) only the stretches written on
+    the wide diagonals are read."""
+    n = ab.shape[1]
+    found = []
     for d in range(lower + upper + 1):
         offset = upper - d                      # ab[d, j] = A[j - offset, j]
         if abs(offset) <= 1:
             continue
-        spans = extents[d] if extents is not None else ((0, n),)
-        for c0, c1 in spans:
+        for c0, c1 in (extents[d] if extents is not None else ((0, n),)):
             j0, j1 = max(c0, offset), min(c1, n + offset)
-            if j1 > j0:
-                wide[j0 - offset:j1 - offset] |= ab[d, j0:j1] != 0
-    return ~wide
+            if j1 <= j0:
+                continue
+            nz = np.flatnonzero(ab[d, j0:j1])
+            if nz.size:
+                cut = np.flatnonzero(np.diff(nz) > 1) + 1
+                starts, stops = nz[np.concatenate(([0], cut))], nz[np.concatenate((cut - 1, [nz.size - 1]))]
+                row0 = j0 - offset
+                found.extend(zip((starts + row0).tolist(), (stops + row0 + 1).tolist()))
+    found.sort()
+    merged = []
+    for s, t in found:
+        if merged and s <= merged[-1][1]:
+            merged[-1] = (merged[-1][0], max(merged[-1][1], t))
+        else:
+            merged.append((s, t))
+    return merged
 
 
-def _chains(narrow: np.ndarray, ab: np.ndarray, upper: int) -> list[tuple[int, int]]:
-    """Maximal runs of tridiagonal rows, each shortened by up to two rows at either end that break
-    its symmetry (a Dirichlet row, say, whose only entry is its diagonal), so that a symmetric
-    definite interior gets the LDLᵀ factors of :class:`_TridiagonalFactors`; those end rows join
-    the core. A run asymmetric further in keeps its rows (and gets LU factors)."""
-    edges = np.flatnonzero(np.diff(np.concatenate(([0], narrow.view(np.int8), [0]))))
+def _narrow_intervals(ab: np.ndarray, lower: int, upper: int, extents=None) -> list[tuple[int, int]]:
+    """The maximal intervals of rows whose nonzeros all lie on the diagonals -1, 0, 1."""
+    out, start = [], 0
+    for s, t in _wide_intervals(ab, lower, upper, extents):
+        if s > start:
+            out.append((start, s))
+        start = t
+    if start < ab.shape[1]:
+        out.append((start, ab.shape[1]))
+    return out
+
+
+def _chains(narrow: list, ab: np.ndarray, upper: int) -> list[tuple[int, int]]:
+    """Maximal runs of tridiagonal rows (the intervals ``narrow``), each shortened by up to two rows at
+    either end that break its symmetry (a Dirichlet row, say, whose only entry is its diagonal), so
+    that a symmetric definite interior gets the LDLᵀ factors of :class:`_TridiagonalFactors`; those
+    end rows join the core. A run asymmetric further in keeps its rows (and gets LU factors)."""
     above = ab[upper - 1] if upper >= 1 else np.zeros(ab.shape[1])      # above[j] = A[j − 1, j]
     below = ab[upper + 1] if upper + 1 < ab.shape[0] else np.zeros(ab.shape[1])  # below[j] = A[j + 1, j]
     asymmetric = lambda i: above[i + 1] != below[i]                     # A[i, i + 1] ≠ A[i + 1, i]
     chains = []
-    for s0, t0 in zip(edges[::2].tolist(), edges[1::2].tolist()):
+    for s0, t0 in narrow:
         if t0 - s0 < SEGMENT_MIN_CHAIN:
             continue
         s, t = s0, t0
@@ -109,7 +141,11 @@ def _copy_scaled(block: np.ndarray, ab: np.ndarray, c0: int, c1: int, scale: np.
 class _TridiagonalFactors:
     """LAPACK factors of one tridiagonal run: LDLᵀ (pttrf) when the run is symmetric and definite,
     as the finite-difference runs are (E/h² · (1, −2, 1), negated to be positive definite), else
-    LU with partial pivoting (gttrf). pttrs costs half of gttrs (no pivots, two arrays)."""
+    LU with partial pivoting (gttrf). pttrs costs half of gttrs (no pivots, two arrays).
+
+    As a run of :class:`SegmentedLU` (the protocol :class:`_FluxChain` shares): ``condense`` solves
+    for the responses Z to the links, ``particular`` is the solution y with both links at zero,
+    ``at`` reads y at some indices, ``fill`` writes y − Z x_links."""
 
     def __init__(self, dl: np.ndarray, d: np.ndarray, du: np.ndarray):
         self.sign = -1.0 if d.size and d[0] < 0 else 1.0
@@ -132,6 +168,28 @@ class _TridiagonalFactors:
             raise np.linalg.LinAlgError(f"tridiagonal solve failed with info = {info}")
         return x
 
+    def condense(self, couplings: list, first: list) -> None:
+        """Z = A_CC⁻¹ [couplings]: column c is couplings[c] at the run's first (``first[c]``) or last row."""
+        rhs = np.zeros((self.size, max(1, len(couplings))), order="F")
+        for c, (value, at_first) in enumerate(zip(couplings, first)):
+            rhs[0 if at_first else -1, c] = value
+        self.Z = self.solve(rhs)
+
+    def links_at(self, j: np.ndarray) -> np.ndarray:
+        return self.Z[j]
+
+    def particular(self, b: np.ndarray):
+        return self.solve(b)
+
+    @staticmethod
+    def at(y, j: np.ndarray) -> np.ndarray:
+        return y[j]
+
+    def fill(self, out: np.ndarray, y, x_links: np.ndarray) -> None:
+        out[:] = y
+        for c in range(x_links.size):
+            out -= self.Z[:, c] * x_links[c]
+
 
 # A run is solved in flux form when each row sum vanishes to this many ulps of the row's diagonal.
 FLUX_ROW_SUM_ULPS = 16
@@ -145,66 +203,90 @@ class _FluxChain:
 
         w_{k−½}(u_k − u_{k−1}) − w_{k+½}(u_{k+1} − u_k) = b_k,
 
-    so the flux φ_{k+½} = w_{k+½}(u_{k+1} − u_k) is φ_{s−½} minus a running sum of b, and u a running
-    sum of φ/w: three cumulative sums, no elimination. The diagonal is not read: it is the sum of the
-    two weights, to rounding (:meth:`of` checks that it is). Eliminating the stored float diagonal
-    instead would solve a system whose row sums are that rounding, about eps E/h² per row, which the
-    bar's Green's function amplifies by up to N^{3/2} (10⁻⁷ at 10⁶ unknowns); in flux form the run
-    keeps its exact structure, the error of u is a few ulps of the running sums, and differences of
-    u (stresses, flux defects) keep their relative accuracy. Solves with u_{s−1} = u_t = 0, as
-    :class:`SegmentedLU` condenses a run.
+    so the flux φ_{k+½} = w_{k+½}(u_{k+1} − u_k) is φ_{s−½} minus a running sum R of b, and u a
+    running sum of φ/w: with C_j = Σ_{i ≤ j} 1/w_i and P_j = Σ_{1 ≤ i ≤ j} R_{i−1}/w_i,
+
+        u_{s+j} = u_{s−1} + C_j κ − P_j,   κ = (u_t − u_{s−1} + P_N) / C_N,
+
+    two running sums and no elimination. The diagonal is not read: it is the sum of the two weights,
+    to rounding (:meth:`of` checks that it is). Eliminating the stored float diagonal instead would
+    solve a system whose row sums are that rounding, about eps E/h² per row, which the bar's
+    Green's function amplifies by up to N^{3/2} (10⁻⁷ at 10⁶ unknowns); in flux form the run keeps
+    its exact structure. The responses to the links, λ_j − 1 and −λ_j with λ_j = C_j / C_N, come
+    from the one running sum C, so they add up to −1 to the last bit and their differences are the
+    increments 1/w that C summed; they are kept only where the core reads them (:meth:`links_at`).
+    The protocol of :class:`_TridiagonalFactors`, with the particular solution held by P (None
+    when the run's right-hand side is zero).
     """
 
     def __init__(self, w: np.ndarray):
         self.w = w                                  # w_{s−½}, ..., w_{t−½}
         self.inv = 1.0 / w
-        self.C = np.cumsum(self.inv)                # C_j = Σ_{i ≤ j} 1/w_i
+        self.C = np.cumsum(self.inv)                # C_j, j = 0..N
+        self.size = w.size - 1
 
     @classmethod
-    def of(cls, dl: np.ndarray, d: np.ndarray, du: np.ndarray, left: float, right: float):
-        """The flux form of the run with sub-, main and superdiagonal dl, d, du and the couplings
-        A[s, s−1] = ``left``, A[t−1, t] = ``right``, or None when the run is not a chain of flux
-        differences (asymmetric, a zero weight, or row sums beyond rounding)."""
-        if left == 0 or right == 0 or not np.array_equal(dl, du):
+    def of(cls, ab: np.ndarray, upper: int, s: int, t: int):
+        """The flux form of the rows s..t−1 of the band, whose links s − 1 and t are in the core, or
+        None when they are not a chain of flux differences (asymmetric, a zero weight, row sums
+        beyond rounding)."""
+        d = ab[upper, s:t]
+        du = ab[upper - 1, s + 1:t + 1]             # A[k, k + 1], k = s..t−1 (the last one couples t)
+        dl = ab[upper + 1, s - 1:t - 1]             # A[k, k − 1], k = s..t−1 (the first one couples s − 1)
+        if not np.array_equal(dl[1:], du[:-1]):
             return None
-        w = np.empty(d.size + 1)
-        w[0], w[-1] = -left, -right
-        np.negative(du, out=w[1:-1])
+        w = np.empty(t - s + 1)
+        w[0] = -dl[0]
+        np.negative(du, out=w[1:])
         if not w.all():
             return None
         defect = d - w[:-1]
         defect -= w[1:]
-        if np.any(np.abs(defect) > FLUX_ROW_SUM_ULPS * np.finfo(float).eps * np.abs(d)):
+        np.abs(defect, out=defect)
+        if np.any(defect > FLUX_ROW_SUM_ULPS * np.finfo(float).eps * np.abs(d)):
             return None
         return cls(w)
 
-    def links(self) -> np.ndarray:
-        """Z = A_CC⁻¹ [A[s, s−1] e_0, A[t−1, t] e_last]: minus the run's response to u_{s−1} = 1 and to
-        u_t = 1, λ_j − 1 and −λ_j with λ_j = C_j / C_N. In closed form from the one running sum C,
-        so that the two responses add up to −1 to the last bit (the run then holds a constant
-        exactly) and their differences along the run are the increments 1/w_i that C summed;
-        :meth:`solve` would get each Z_j by cancelling two terms of size j."""
-        N = self.w.size - 1
-        Z = np.empty((N, 2), order="F")
-        np.multiply(self.C[:-1], 1.0 / self.C[-1], out=Z[:, 1])
-        np.subtract(Z[:, 1], 1.0, out=Z[:, 0])
-        np.negative(Z[:, 1], out=Z[:, 1])
-        return Z
+    def condense(self, couplings: list, first: list) -> None:
+        """Nothing to solve: the responses are closed forms (:meth:`links_at`)."""
 
-    def solve(self, rhs: np.ndarray) -> np.ndarray:
-        """y with A_CC y = rhs (u_{s−1} = u_t = 0): y_j = φ_{s−½} C_j − P_j, P_j = Σ_{1 ≤ i ≤ j} R_{i−1}/w_i,
-        R the running sum of rhs and φ_{s−½} = P_N / C_N from u_t = 0. A zero rhs gives y = 0 at once."""
-        rhs = np.asarray(rhs, dtype=float)
-        if rhs.ndim == 2:
-            return np.column_stack([self.solve(column) for column in rhs.T])
-        if not rhs.any():
-            return np.zeros(rhs.size)
-        R = np.cumsum(rhs)
-        R *= self.inv[1:]
-        P = np.cumsum(R, out=R)                     # P_1 .. P_N
-        y = self.C[:-1] * (P[-1] / self.C[-1])
-        y[1:] -= P[:-1]
-        return y
+    def links_at(self, j: np.ndarray) -> np.ndarray:
+        lam = self.C[j] / self.C[-1]
+        return np.column_stack((lam - 1.0, -lam))
+
+    def particular(self, b: np.ndarray, sums: np.ndarray | None = None):
+        """P_0..P_N for the right-hand side b of the run's rows, or given its running sums R."""
+        if sums is None:
+            if not b.any():
+                return None
+            sums = np.cumsum(b)
+        P = np.empty(self.size + 1)
+        P[0] = 0.0
+        np.multiply(sums, self.inv[1:], out=P[1:])
+        np.cumsum(P[1:], out=P[1:])
+        return P
+
+    def at(self, P, j: np.ndarray) -> np.ndarray:
+        return np.zeros(j.size) if P is None else self.C[j] * (P[-1] / self.C[-1]) - P[j]
+
+    def fill(self, out: np.ndarray, P, x_links: np.ndarray) -> None:
+        """out = the run's values for the link values x_links (module docstring of the class)."""
+        left, right = x_links
+        kappa = (right - left + (P[-1] if P is not None else 0.0)) / self.C[-1]
+        np.multiply(self.C[:-1], kappa, out=out)
+        out += left
+        if P is not None:
+            out -= P[:-1]
+
+    def running_residual(self, x: np.ndarray, b_sums: np.ndarray | None) -> np.ndarray:
+        """The running sums of the residual b − A x of the run's rows, telescoped: with the fluxes
+        φ of x (x from the link s − 1 to the link t), Σ_{i ≤ j} r_{s+i} = B_j − φ_{s−½} + φ_{s+j+½}."""
+        phi = np.diff(x)
+        phi *= self.w
+        sums = phi[1:] - phi[0]
+        if b_sums is not None:
+            sums += b_sums
+        return sums
 
 
 class SegmentedLU:
@@ -212,7 +294,8 @@ class SegmentedLU:
 
     The coupled systems are banded with the full width l + u only near the interfaces; the
     finite-difference regions are tridiagonal. Each maximal run C = [s, t) of tridiagonal rows is
-    factored on its own (:class:`_TridiagonalFactors`: LAPACK pttrf or gttrf; it touches the rest
+    factored on its own (:class:`_TridiagonalFactors`: LAPACK pttrf or gttrf; with ``flux`` a run
+    of flux differences is solved in flux form instead, :class:`_FluxChain`; it touches the rest
     only through columns s - 1 and t), and
     its Schur complement (block Gaussian elimination) is added to the banded "core" of the
     remaining rows, which keeps the core's band (l, u): only rows within l (u) of the run touch
@@ -220,13 +303,14 @@ class SegmentedLU:
     by LAPACK gbtrf with partial pivoting. Factoring costs O(N_chain + N_core l (l + u)); each
     :meth:`solve` O(N_chain + N_core (2l + u)). Memory O(N_core (2l + u + 1) + 7 N_chain) on top
     of ``ab``, which is not modified. Without a long run (or when a run is singular) the whole
-    band is factored by gbtrf. Factor once, solve many (iterative refinement).
+    band is factored by gbtrf. Factor once, solve many (iterative refinement, :meth:`refine`).
+    ``extents`` (``numeric.assemble.System.extents``) lets the split skip the zeros of the band.
     """
 
     def __init__(self, ab: np.ndarray, lower: int, upper: int, extents=None, flux: bool = False):
         n = ab.shape[1]
         self.n, self.lower, self.upper, self.flux = n, lower, upper, flux
-        chains = _chains(narrow_rows(ab, lower, upper, extents), ab, upper) \
+        chains = _chains(_narrow_intervals(ab, lower, upper, extents), ab, upper) \
             if max(lower, upper) < SEGMENT_MIN_CHAIN else []
         self.runs = []
         self._zero_sum = None
@@ -236,7 +320,7 @@ class SegmentedLU:
                 return
             except np.linalg.LinAlgError:
                 self.runs = []                  # a singular run (or no core): factor the whole band
-        self.core = np.arange(n)
+        self.core, self.intervals = np.arange(n), [(0, n)]
         work = np.zeros((2 * lower + upper + 1, n), order="F")
         self.scale = _row_scale(ab, lower, upper, 0, n)
         _copy_scaled(work[lower:], ab, 0, n, self.scale, upper)
@@ -256,125 +340,153 @@ class SegmentedLU:
 
     def _factor_segmented(self, ab: np.ndarray, chains) -> None:
         n, lower, upper = self.n, self.lower, self.upper
-        in_core = np.ones(n, dtype=bool)
-        for s, t in chains:
-            in_core[s:t] = False
-        core = np.flatnonzero(in_core)
-        if core.size == 0:                   # nothing wider than tridiagonal: factor the band whole
+        bounds = [0] + [v for run in chains for v in run] + [n]
+        self.intervals = [(c0, c1) for c0, c1 in zip(bounds[::2], bounds[1::2]) if c1 > c0]
+        if not self.intervals:               # nothing wider than tridiagonal: factor the band whole
             raise np.linalg.LinAlgError("no banded core")
-        pos = np.full(n, -1, dtype=np.int64)
-        pos[core] = np.arange(core.size)
+        core = np.concatenate([np.arange(c0, c1) for c0, c1 in self.intervals])
+        position = lambda i: np.searchsorted(core, i)                   # core position of core index i
         # The core in the padded gbtrf layout: work[l + u + pi - pj, pj] = s_pi A[core[pi], core[pj]],
         # s the row scale. Core intervals are separated by runs longer than the band, so no entry
         # couples two of them and each copies as one block (_copy_scaled, which clears the
         # entries whose row lies outside the block).
         work = np.zeros((2 * lower + upper + 1, core.size), order="F")
         self.scale = np.ones(core.size)
-        edges = np.flatnonzero(np.diff(np.concatenate(([0], in_core.view(np.int8), [0]))))
-        for c0, c1 in zip(edges[::2].tolist(), edges[1::2].tolist()):
+        for c0, c1 in self.intervals:
+            p0 = int(position(c0))
             scale = _row_scale(ab, lower, upper, c0, c1)
-            self.scale[pos[c0]:pos[c0] + c1 - c0] = scale
-            _copy_scaled(work[lower:, pos[c0]:pos[c0] + c1 - c0], ab, c0, c1, scale, upper)
+            self.scale[p0:p0 + c1 - c0] = scale
+            _copy_scaled(work[lower:, p0:p0 + c1 - c0], ab, c0, c1, scale, upper)
         for s, t in chains:
-            dl, dd, du = (_diagonal(ab, upper, o, s + (o < 0), t - (o > 0)) for o in (-1, 0, 1))
             # The run's couplings A[s, s - 1] e_0 and A[t - 1, t] e_last to the core columns s - 1
             # and t (absent at the ends of the matrix), solved once: Z = A_CC⁻¹ [couplings].
             links = [col for col in (s - 1, t) if 0 <= col < n]
-            coupling = {col: _diagonal(ab, upper, -1, s, s + 1)[0] if col < s else _diagonal(ab, upper, 1, t - 1, t)[0]
-                        for col in links}
-            factors = None
-            if self.flux and len(links) == 2:
-                factors = _FluxChain.of(dl, dd, du, coupling[s - 1], coupling[t])
-            factors = factors or _TridiagonalFactors(dl, dd, du)
-            if isinstance(factors, _FluxChain):
-                Z = factors.links()
-            else:
-                rhs = np.zeros((t - s, max(1, len(links))), order="F")
-                for c, col in enumerate(links):
-                    rhs[0 if col < s else -1, c] = coupling[col]
-                Z = factors.solve(rhs)
+            factors = _FluxChain.of(ab, upper, s, t) if self.flux and len(links) == 2 else None
+            if factors is None:
+                dl, dd, du = (_diagonal(ab, upper, o, s + (o < 0), t - (o > 0)) for o in (-1, 0, 1))
+                factors = _TridiagonalFactors(dl, dd, du)
+                factors.size = t - s
+                factors.condense([ab[upper + 1, s - 1] if col < s else ab[upper - 1, t] for col in links],
+                                 [col < s for col in links])
             # Core rows that touch the run, and the run's columns they touch (A_re).
             rows = np.concatenate((np.arange(max(0, s - upper), s), np.arange(t, min(n, t + lower))))
-            rows = rows[in_core[rows]]
+            rows = rows[core[np.minimum(position(rows), core.size - 1)] == rows]
             edge = np.unique(np.concatenate((np.arange(s, min(t, s + upper)), np.arange(max(s, t - lower), t))))
             off = edge[None, :] - rows[:, None]                       # column − row
             inside = (off >= -lower) & (off <= upper)
             A_re = np.where(inside, ab[np.clip(upper - off, 0, lower + upper), edge[None, :]], 0.0)
-            corr = A_re @ Z[edge - s]                                 # rows × links
-            for c, col in enumerate(links):
-                work[lower + upper + pos[rows] - pos[col], pos[col]] -= corr[:, c] * self.scale[pos[rows]]
-            self.runs.append((s, t, factors, Z, links, pos[rows], edge - s, A_re))
+            corr = A_re @ factors.links_at(edge - s)                  # rows × links
+            prow, plinks = position(rows), position(np.array(links, dtype=np.int64))
+            for c, pcol in enumerate(plinks.tolist()):
+                work[lower + upper + prow - pcol, pcol] -= corr[:, c] * self.scale[prow]
+            self.runs.append((s, t, factors, np.array(links, dtype=np.int64), prow, edge - s, A_re))
         self.core = core
         self._factor_core(work)
 
-    def solve(self, b: np.ndarray) -> np.ndarray:
-        b = np.asarray(b, dtype=float)
+    def _solve(self, rc: np.ndarray, states: list) -> tuple:
+        """(core values, run states) from the core right-hand side ``rc`` (a copy, modified) and the
+        runs' particular states: rc minus what the particular solutions leave on the core rows."""
+        for (s, t, factors, links, prow, redge, A_re), state in zip(self.runs, states):
+            if state is not None:
+                rc[prow] -= A_re @ factors.at(state, redge)
+        rc *= self.scale
         gbtrs, = scipy.linalg.get_lapack_funcs(("gbtrs",), (self.lu,))
-        bc = b[self.core]                       # a copy (fancy indexing)
-        partial = []
-        for s, t, factors, Z, links, prow, redge, A_re in self.runs:
-            y = factors.solve(b[s:t])
-            bc[prow] -= A_re @ y[redge]
-            partial.append(y)
-        bc *= self.scale
-        xc, info = gbtrs(self.lu, self.lower, self.upper, bc, self.piv)
+        xc, info = gbtrs(self.lu, self.lower, self.upper, rc, self.piv)
         if info != 0:
             raise np.linalg.LinAlgError(f"gbtrs failed with info = {info}")
-        if not self.runs:
-            return xc
-        x = np.empty(self.n)
-        x[self.core] = xc
-        for (s, t, factors, Z, links, prow, redge, A_re), y in zip(self.runs, partial):
-            out = x[s:t]
-            np.multiply(Z[:, 0], -x[links[0]], out=out) if links else out.fill(0.0)
-            for c in range(1, len(links)):
-                out -= Z[:, c] * x[links[c]]
-            out += y
-        return x
+        return xc
 
-    def residual(self, ab: np.ndarray, b: np.ndarray, x: np.ndarray) -> np.ndarray:
-        """b − A x in *difference form*, from the band ``ab`` the factors came from.
+    def _expand(self, xc: np.ndarray, states: list, out: np.ndarray) -> np.ndarray:
+        """The full vector from the core values and the runs' states."""
+        if not self.runs:
+            out[:] = xc
+            return out
+        out[self.core] = xc
+        for (s, t, factors, links, prow, redge, A_re), state in zip(self.runs, states):
+            factors.fill(out[s:t], state, out[links])
+        return out
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        b = np.asarray(b, dtype=float)
+        states = [factors.particular(b[s:t]) for s, t, factors, *_ in self.runs]
+        xc = self._solve(b[self.core], states)
+        return xc if not self.runs else self._expand(xc, states, np.empty(self.n))
+
+    def _zero_sums(self, ab: np.ndarray) -> list:
+        """Per core interval, which of its rows sum to zero (to rounding)."""
+        if self._zero_sum is None:
+            self._zero_sum = []
+            for c0, c1 in self.intervals:
+                total, scale = np.zeros(c1 - c0), np.zeros(c1 - c0)
+                for d, i0, i1 in self._diagonals(c0, c1):
+                    a = ab[d, i0 + self.upper - d:i1 + self.upper - d]
+                    total[i0 - c0:i1 - c0] += a
+                    scale[i0 - c0:i1 - c0] += np.abs(a)
+                self._zero_sum.append(np.abs(total) <= FLUX_ROW_SUM_ULPS * np.finfo(float).eps * scale)
+        return self._zero_sum
+
+    def _diagonals(self, c0: int, c1: int):
+        """(diagonal d of ab, first row, end row) of the rows c0..c1−1 whose entry on d is in the matrix."""
+        for d in range(self.lower + self.upper + 1):
+            o = self.upper - d                  # A[i, i + o] = ab[d, i + o]
+            i0, i1 = max(c0, -o), min(c1, self.n - o)
+            if i1 > i0:
+                yield d, i0, i1
+
+    def residual_core(self, ab: np.ndarray, b: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """b − A x on the core rows, in core order, in *difference form*.
 
         A row whose entries sum to zero (to rounding: every equilibrium, stress- and displacement-
         matching row, whose stencils annihilate constants) is evaluated as Σ_{j≠i} a_ij (x_j − x_i),
         which drops the rounding of its diagonal (a spurious spring to the ground of about
         eps·|a_ii| per row) and keeps every term at the size of the differences of x instead of
-        |a_ij||x_j|; a run in flux form reads its fluxes w (x_{k+1} − x_k). The stored float rows,
-        summed plainly, leave noise of eps·E|u|/h² per row, which iterative refinement turns back
-        into an error of up to N^{3/2} eps; in difference form one refinement step brings a coupled
-        solve at 10⁶ unknowns to the accuracy of the cancellation-safe path. Other rows (a Dirichlet
-        row) are summed plainly."""
+        |a_ij||x_j|. The stored float rows, summed plainly, leave noise of eps·E|u|/h² per row,
+        which iterative refinement turns back into an error of up to N^{3/2} eps. Other rows (a
+        Dirichlet row) are summed plainly."""
+        out = np.asarray(b, dtype=float)[self.core]
+        p = 0
+        for (c0, c1), zero in zip(self.intervals, self._zero_sums(ab)):
+            acc = np.zeros(c1 - c0)
+            xi = x[c0:c1]
+            for d, i0, i1 in self._diagonals(c0, c1):
+                o = self.upper - d
+                a = ab[d, i0 + o:i1 + o]
+                if o:
+                    acc[i0 - c0:i1 - c0] += a * (x[i0 + o:i1 + o] - xi[i0 - c0:i1 - c0])
+                else:
+                    diagonal = np.zeros(c1 - c0)
+                    diagonal[i0 - c0:i1 - c0] = a
+            if not zero.all():                  # Σ_j a_ij x_j = Σ_{j≠i} a_ij (x_j − x_i) + (Σ_j a_ij) x_i
+                total = np.zeros(c1 - c0)
+                for d, i0, i1 in self._diagonals(c0, c1):
+                    total[i0 - c0:i1 - c0] += ab[d, i0 + self.upper - d:i1 + self.upper - d]
+                acc += np.where(zero, 0.0, total * xi)
+            out[p:p + c1 - c0] -= acc
+            p += c1 - c0
+        return out
+
+    def refine(self, ab: np.ndarray, b: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """x + d, d the correction of one step of iterative refinement: the residual of the core rows
+        in difference form (:meth:`residual_core`), of a flux run as its telescoped running sums
+        (:meth:`_FluxChain.running_residual`), of other runs summed plainly; ``x`` is kept."""
         b = np.asarray(b, dtype=float)
-        out = b.copy()
-        n, lower, upper = self.n, self.lower, self.upper
-        rows = self.core
-        if self._zero_sum is None:
-            total, scale = np.zeros(rows.size), np.zeros(rows.size)
-            for d in range(lower + upper + 1):
-                cols = rows + upper - d
-                ok = (cols >= 0) & (cols < n)
-                a = np.where(ok, ab[d, np.clip(cols, 0, n - 1)], 0.0)
-                total += a
-                scale += np.abs(a)
-            self._zero_sum = np.abs(total) <= FLUX_ROW_SUM_ULPS * np.finfo(float).eps * scale
-        zero, xr = self._zero_sum, x[rows]
-        acc = np.zeros(rows.size)
-        for d in range(lower + upper + 1):
-            offset = upper - d                  # A[i, i + offset] = ab[d, i + offset]
-            cols = rows + offset
-            ok = (cols >= 0) & (cols < n)
-            a = np.where(ok, ab[d, np.clip(cols, 0, n - 1)], 0.0)
-            xc = x[np.clip(cols, 0, n - 1)]
-            acc += a * (np.where(zero, xc - xr, xc) if offset else np.where(zero, 0.0, xc))
-        out[rows] -= acc
+        states = []
         for s, t, factors, *_ in self.runs:
             if isinstance(factors, _FluxChain):
-                phi = factors.w * np.diff(x[s - 1:t + 1])          # w_{k+½} (x_{k+1} − x_k), k = s−1..t−1
-                out[s:t] -= phi[:-1] - phi[1:]
+                b_run = b[s:t]
+                sums = factors.running_residual(x[s - 1:t + 1], np.cumsum(b_run) if b_run.any() else None)
+                states.append(factors.particular(None, sums))
             else:
+                r = b[s:t].copy()
                 for o in (-1, 0, 1):
-                    i0, i1 = max(s, -o), min(t, n - o)
-                    out[i0:i1] -= _diagonal(ab, upper, o, i0, i1) * x[i0 + o:i1 + o]
+                    i0, i1 = max(s, -o), min(t, self.n - o)
+                    r[i0 - s:i1 - s] -= _diagonal(ab, self.upper, o, i0, i1) * x[i0 + o:i1 + o]
+                states.append(factors.particular(r))
+        dc = self._solve(self.residual_core(ab, b, x), states)
+        if not self.runs:
+            return x + dc
+        out = self._expand(dc, states, np.empty(self.n))
+        out += x
         return out
 
 

@@ -57,7 +57,7 @@ def solve_flux_float(system: System) -> tuple:
 
     The finite-difference runs are solved in flux form (``numeric.segmented._FluxChain``), the
     banded core by LAPACK with row scaling, then FLUX_STEPS steps of iterative refinement with the
-    residual in difference form (:meth:`numeric.segmented.SegmentedLU.residual`): the first brings
+    residual in difference form (:meth:`numeric.segmented.SegmentedLU.refine`): the first brings
     the solve to the accuracy of the cancellation-safe path (at 10⁶ unknowns from errors of 10⁻⁸ to
     10⁻¹⁵), the last tells how much of x is still rounding (x − x₁). The band is read only on the
     stretches the assembly wrote (``system.extents``)."""
@@ -65,7 +65,7 @@ def solve_flux_float(system: System) -> tuple:
     lu = SegmentedLU(system.ab, system.lower, system.upper, system.extents, flux=True)
     x = previous = lu.solve(system.rhs)
     for _ in range(FLUX_STEPS):
-        previous, x = x, x + lu.solve(lu.residual(system.ab, system.rhs, x))
+        previous, x = x, lu.refine(system.ab, system.rhs, x)
     return x, previous
 
 

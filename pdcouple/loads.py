@@ -111,7 +111,7 @@ class NodalData:
     E_dd: tuple | None = None
 
 
-def nodal_modulus(problem: Problem, h: Fraction, n: int, options: SolverOptions):
+def nodal_modulus(problem: Problem, h: Fraction, n: int, options: SolverOptions, xs: np.ndarray | None = None):
     """(E, E_dd): the constant E (a Fraction) and None, or E_k = E(x_k), k = 0..n, in the run's arithmetic.
 
     In float64 the nodal values E_k = fl(E(x_k)), evaluated vectorised, *are* the data of the
@@ -128,7 +128,7 @@ def nodal_modulus(problem: Problem, h: Fraction, n: int, options: SolverOptions)
     evaluators.text = problem.E
     if options.arithmetic == "float64":
         with np.errstate(all="ignore"):
-            values = evaluators.numpy(expr)(np.arange(n + 1) * float(h))
+            values = evaluators.numpy(expr)(_nodes(h, n) if xs is None else xs)
         if not (np.isfinite(values).all() and values.min() > 0):
             bad = np.flatnonzero(~(np.isfinite(values) & (values > 0)))
             raise InputError("E", f"E(x) = {problem.E} must be positive and finite at every node in float64; it is "
@@ -154,10 +154,11 @@ def nodal_data(problem: Problem, h: Fraction, n: int, options: SolverOptions) ->
     """E, f_b, g, u(0), u(ℓ) and u at the nodes 0..n, checked finite."""
     field = "body_force" if problem.given_load else "solution"
     text = problem.body_force if problem.given_load else problem.solution
-    E, E_dd = guarded(nodal_modulus, "E", problem, h, n, options)
+    xs = _nodes(h, n) if options.arithmetic == "float64" else None
+    E, E_dd = guarded(nodal_modulus, "E", problem, h, n, options, xs)
     try:
         with np.errstate(all="ignore"):
-            data = _finite(field, text, options, _evaluate(problem, h, n, options))
+            data = _finite(field, text, options, _evaluate(problem, h, n, options, xs))
     except InputError:
         raise
     except (ZeroDivisionError, OverflowError, ValueError, TypeError) as exc:
@@ -204,12 +205,16 @@ def _converter(options: SolverOptions):
     return lambda t: mpmath.mpf(t.numerator) / t.denominator
 
 
-def _load(problem: Problem, h: Fraction, n: int, options: SolverOptions) -> NodalData:
+def _nodes(h: Fraction, n: int) -> np.ndarray:
+    """x_k = k h, k = 0..n, in float64."""
+    return np.arange(n + 1) * float(h)
+
+
+def _load(problem: Problem, h: Fraction, n: int, options: SolverOptions, xs: np.ndarray) -> NodalData:
     """A given load: f_b at the nodes, g the traction (mixed), u(0) = u(ℓ) = 0 (docs/discretization.md)."""
     load = given_load(problem.body_force, problem.length, options.arithmetic)
     g = problem.traction if problem.bc == "mixed" else Fraction(0)
     if options.arithmetic == "float64":
-        xs = np.arange(n + 1) * float(h)
         return NodalData(xs, load.numpy(load.fb)(xs), float(g), 0.0, 0.0, None)
     conv = _converter(options)
     ff = load.exact(load.fb) if options.arithmetic == "exact" else _as_mpf(load.mpmath(load.fb))
@@ -218,13 +223,13 @@ def _load(problem: Problem, h: Fraction, n: int, options: SolverOptions) -> Noda
                      conv(Fraction(0)), None)
 
 
-def _evaluate(problem: Problem, h: Fraction, n: int, options: SolverOptions) -> NodalData:
+def _evaluate(problem: Problem, h: Fraction, n: int, options: SolverOptions, xs: np.ndarray | None) -> NodalData:
+    """The load's data at the nodes; ``xs`` the float64 nodes (None in the other arithmetics)."""
     if problem.given_load:
-        return _load(problem, h, n, options)
+        return _load(problem, h, n, options, xs)
     man = manufactured_solution(problem.solution, problem.E, problem.length, options.arithmetic)
     E, length = problem.constant_E, problem.length
     if options.arithmetic == "float64":
-        xs = np.arange(n + 1) * float(h)
         fu, ff, fd = man.numpy(man.u), man.numpy(man.fb), man.numpy(man.du)
         ends = np.array([0.0, float(length)])
         u_ends = fu(ends)

@@ -59,8 +59,7 @@ class Indicator:
         E_expr = sp.Rational(problem.constant_E.numerator, problem.constant_E.denominator) \
             if problem.constant_E is not None else _modulus_expr(problem.E)
         f_expr = data.fb
-        E_fun = sp.lambdify(X, E_expr, "numpy")
-        Es = np.broadcast_to(np.asarray(E_fun(xs), dtype=float), xs.shape).copy()
+        Es = _values(E_expr, xs)
         sigma = _stress(problem, data, E_expr, f_expr, xs, Es)
         qs = np.minimum(np.minimum(k, n - k), m).astype(float)
         eta_fun, psi_fun = _functions(E_expr, f_expr)
@@ -77,27 +76,32 @@ class Indicator:
         """The same samples with the sources of a solution u on the grid, discrete instead of Taylor:
         differences of the discrete flux defect (``pdcouple.adapt.estimate.bond_flux``) at the
         sections k_j + ½, and the PD rows themselves near the ends. No truncation, so they stay
-        right where δ is not small against the scale on which E varies."""
+        right where δ is not small against the scale on which E varies. Only the sample intervals
+        that hold a row where D_q u can be nonzero (``bar.active``) get a source; η and Ψ stay the
+        Taylor ones of the local solution."""
         from dataclasses import replace
         from .estimate import bond_flux, pd_rows
-        E = bar.E
-        cuts = np.minimum(self.k, self.n - 1)
-        psi = bond_flux(u, E, self.h, self.m, cuts)
-        interior = _interior(self.k, self.n, self.m)
-        src = np.where(interior, psi[:-1] - psi[1:], 0.0)
-        active = np.zeros(self.n + 2, dtype=np.int64)
-        active[bar.active + 1] = 1
-        counts = np.cumsum(active)                   # counts[k + 1] = active rows ≤ k
-        src[counts[self.k[1:] + 1] == counts[self.k[:-1] + 1]] = 0.0   # no active row in (k_j, k_{j+1}]
-        # what rounding u leaves in a difference of two fluxes (each ~ 2 eps E |u| / (m h)) is no source
-        noise = 16 * np.finfo(float).eps * float(np.max(E)) * float(np.max(np.abs(u))) / (self.m * float(self.h))
-        src[np.abs(src) < noise] = 0.0
-        for j in np.flatnonzero(~interior):
-            rows = np.arange(self.k[j] + 1, min(self.k[j + 1] + 1, self.n))
+        E, k, n = bar.E, self.k, self.n
+        first = np.searchsorted(bar.active, k, side="right")          # active rows ≤ k_j
+        intervals = np.flatnonzero(first[1:] > first[:-1])            # an active row in (k_j, k_{j+1}]
+        src = np.zeros(k.size - 1)
+        interior = _interior(k, n, self.m)
+        inner = intervals[interior[intervals]]
+        if inner.size:
+            cuts = np.unique(np.concatenate((k[inner], k[inner + 1])))
+            psi = bond_flux(u, E, self.h, self.m, cuts)
+            src[inner] = psi[np.searchsorted(cuts, k[inner])] - psi[np.searchsorted(cuts, k[inner + 1])]
+            # what rounding u leaves in a difference of two fluxes (each ~ 2 eps E |u| / (m h)) is no source
+            rows = np.arange(int(k[inner[0]]), int(k[inner[-1] + 1]) + 1)
+            noise = 16 * np.finfo(float).eps * float(np.max(E[rows])) * float(np.max(np.abs(u[rows]))) \
+                / (self.m * float(self.h))
+            src[inner[np.abs(src[inner]) < noise]] = 0.0
+        for j in intervals[~interior[intervals]]:
+            rows = np.arange(k[j] + 1, min(k[j + 1] + 1, n))
             if rows.size:
                 d = pd_rows(u, E, self.h, self.m, rows) - pd_rows(u, E, self.h, 1, rows)
                 src[j] = float(self.h) * float(np.sum(d))
-        return replace(self, psi=psi, source=src)
+        return replace(self, source=src)
 
     def outside(self, patches, at: np.ndarray | None = None) -> np.ndarray:
         """Mask of the sample intervals (all, or those ``at``) where the coupled model uses FD rows
@@ -137,20 +141,31 @@ def _functions(E_expr, f_expr):
             sp.lambdify(args, ind.local_flux_defect(E_expr, f_expr, ind.q, order=4), "numpy", cse=True))
 
 
-def _stress(problem, data, E_expr, f_expr, xs, Es) -> np.ndarray:
-    """σ at the sample points (module docstring)."""
+@lru_cache(maxsize=32)
+def _antiderivative(f_expr):
+    """F(x) = ∫_0^x f_b in closed form, or None when sympy leaves the integral (then a quadrature)."""
     import sympy as sp
     from pdcouple.symbolic.expressions import x as X
-    if not problem.given_load:
-        flux = sp.lambdify(X, data.flux, "numpy")
-        return np.broadcast_to(np.asarray(flux(xs), dtype=float), xs.shape).copy()
     t = sp.Symbol("t", real=True)
     F = sp.integrate(f_expr.subs(X, t), (t, 0, X))
-    if F.has(sp.Integral):
-        fs = np.broadcast_to(np.asarray(sp.lambdify(X, f_expr, "numpy")(xs), dtype=float), xs.shape)
+    return None if F.has(sp.Integral) else F
+
+
+def _values(expr, xs: np.ndarray) -> np.ndarray:
+    from pdcouple.symbolic.manufactured import _lambdified
+    return np.broadcast_to(np.asarray(_lambdified(expr)(xs), dtype=float), xs.shape).copy()
+
+
+def _stress(problem, data, E_expr, f_expr, xs, Es) -> np.ndarray:
+    """σ at the sample points (module docstring)."""
+    if not problem.given_load:
+        return _values(data.flux, xs)
+    F = _antiderivative(f_expr)
+    if F is None:
+        fs = _values(f_expr, xs)
         Fs = np.concatenate(([0.0], np.cumsum(np.diff(xs) * (fs[1:] + fs[:-1]) / 2)))
     else:
-        Fs = np.broadcast_to(np.asarray(sp.lambdify(X, F, "numpy")(xs), dtype=float), xs.shape)
+        Fs = _values(F, xs)
     if problem.bc == "mixed":
         return float(problem.traction) + (Fs[-1] - Fs)
     g = 1.0 / Es
