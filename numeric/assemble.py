@@ -59,6 +59,12 @@ class System:
         return self.sparse().toarray()
 
 
+def _same_view(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two arrays are the same view of one buffer."""
+    return (a.__array_interface__["data"][0] == b.__array_interface__["data"][0] and a.shape == b.shape
+            and a.strides == b.strides)
+
+
 class _Recording:
     """The band as a kernel's ``banded`` sees it: writes pass through to ``ab`` and their column
     stretches are recorded per diagonal (:func:`assemble`)."""
@@ -71,8 +77,10 @@ class _Recording:
         return self.ab[key]
 
     def __setitem__(self, key, value) -> None:
-        self.ab[key] = value
         d, cols = key
+        if not (isinstance(cols, slice) and isinstance(value, np.ndarray) and value.base is self.ab
+                and _same_view(value, self.ab[key])):
+            self.ab[key] = value                # ``ab[d, cols] += v`` hands back the view it updated in place
         if isinstance(cols, slice):
             j0, j1, _ = cols.indices(self.ab.shape[1])
             if j1 > j0:

@@ -238,14 +238,14 @@ class _FluxChain:
         w = np.empty(t - s + 1)
         w[0] = -dl[0]
         np.negative(du, out=w[1:])
-        if not w.all():
-            return None
         defect = d - w[:-1]
         defect -= w[1:]
         np.abs(defect, out=defect)
-        if np.any(defect > FLUX_ROW_SUM_ULPS * np.finfo(float).eps * np.abs(d)):
+        tol = FLUX_ROW_SUM_ULPS * np.finfo(float).eps
+        if defect.max() > tol * np.abs(d).min() and np.any(defect > tol * np.abs(d)):
             return None
-        return cls(w)
+        run = cls(w)
+        return run if np.isfinite(run.C[-1]) and run.C[-1] != 0 else None      # no zero weight
 
     def condense(self, couplings: list, first: list) -> None:
         """Nothing to solve: the responses are closed forms (:meth:`links_at`)."""

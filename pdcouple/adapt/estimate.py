@@ -197,12 +197,11 @@ def pd_rows(u: np.ndarray, E: np.ndarray, h: Fraction, m: int, rows: np.ndarray)
 @dataclass(frozen=True)
 class Bar:
     """What the a posteriori estimate reads of the bar, once per adaptation (it does not depend on the
-    placement): the nodal E_k and f_b, E_{k+½}, the compliance c_k = Σ_{j<k} h/E_{j+½} (the local
+    placement): the nodal E_k and f_b, the compliance c_k = Σ_{j<k} h/E_{j+½} (the local
     Green's function, module docstring) and the rows where D_q u can be nonzero (:func:`active_rows`)."""
 
     E: np.ndarray
     fb: np.ndarray
-    Ehalf: np.ndarray
     compliance: np.ndarray
     active: np.ndarray
     h: Fraction
@@ -212,10 +211,17 @@ class Bar:
     @classmethod
     def of(cls, E_nodes, fb, h: Fraction, n: int, m: int, bc: str, cubic_exact: bool) -> "Bar":
         E = np.broadcast_to(np.asarray(E_nodes, dtype=float), (n + 1,))
-        Ehalf = 0.5 * (E[1:] + E[:-1])
-        compliance = np.concatenate(([0.0], np.cumsum(float(h) / Ehalf)))
-        return cls(E, np.broadcast_to(np.asarray(fb, dtype=float), (n + 1,)), Ehalf, compliance,
+        compliance = np.empty(n + 1)
+        compliance[0] = 0.0
+        np.add(E[1:], E[:-1], out=compliance[1:])               # 2 E_{k+½}
+        np.divide(2.0 * float(h), compliance[1:], out=compliance[1:])
+        np.cumsum(compliance[1:], out=compliance[1:])
+        return cls(E, np.broadcast_to(np.asarray(fb, dtype=float), (n + 1,)), compliance,
                    active_rows(E_nodes, n, m, cubic_exact), h, m, bc)
+
+    def Ehalf(self, k0: int, k1: int) -> np.ndarray:
+        """E_{k+½} = (E_k + E_{k+1}) / 2 for k = k0..k1−1."""
+        return 0.5 * (self.E[k0:k1] + self.E[k0 + 1:k1 + 1])
 
     @property
     def n(self) -> int:
@@ -272,7 +278,7 @@ def posterior(u: np.ndarray, bar: Bar, patches) -> tuple:
     if edge.size:
         hr[edge - k0] = hf * (pd_rows(u, E, bar.h, m, edge) - fbs[edge])
     F = from_right(hr)                          # F_{k+½} for the sections k = k0 − 1 .. k1 (F = 0 at k1)
-    profile = windowed(hf * F[:-1] / bar.Ehalf[k0 - 1:k1], k0 - 1, float(F[0]), bar.compliance, bar.bc)
+    profile = windowed(hf * F[:-1] / bar.Ehalf(k0 - 1, k1), k0 - 1, float(F[0]), bar.compliance, bar.bc)
     return profile.max, profile
 
 

@@ -143,11 +143,17 @@ def place(indicator, budget: float, rules: Rules):
 
 
 def between(short, long, t: float, rules: Rules, n: int):
-    """A placement a fraction t of the way from ``short`` to ``long`` (each patch of ``short`` grown
-    towards the ends of the patch of ``long`` that holds it), closed up to the rules."""
+    """A placement a fraction t of the way from ``short`` to ``long``: each patch of ``short`` grown
+    towards the ends of the patch of ``long`` that holds it, but not past the middle of the gap to
+    a neighbour in ``short`` (two patches that ``long`` covers with one stay two unless the rules
+    merge them), closed up to the rules."""
     grown = []
-    for a, b in short:
+    for i, (a, b) in enumerate(short):
         A, B = next(((A, B) for A, B in long if A <= a and b <= B), (a, b))
+        if i > 0:
+            A = max(A, (short[i - 1][1] + a) // 2)
+        if i + 1 < len(short):
+            B = min(B, -(-(b + short[i + 1][0]) // 2))
         grown.append((math.floor(a - t * (a - A)), math.ceil(b + t * (B - b))))    # outwards: t > 0 moves both
     return close(sorted(grown), rules, n)
 
