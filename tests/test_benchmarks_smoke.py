@@ -23,7 +23,7 @@ SCRIPTS = {
     "bench_memory.py": ("memory_quick", "| method"),
     "bench_dynamics.py": ("dynamics_quick", "step / matvec"),
     "bench_real_bars.py": ("real_bars_quick", "| case"),
-    "bench_adapt.py": ("adapt_quick", "fine / case"),
+    "bench_adapt.py": ("adapt_quick", "B′ / case"),
 }
 
 
