@@ -8,8 +8,8 @@ the kernel's values) or the vector of nodal values E_k (docs/discretization.md),
 
 While ``banded`` fills the band, the column stretches it writes on each diagonal are recorded
 (:attr:`System.extents`): a coupled system's wide diagonals are nonzero only near its patches, so
-products and the split into finite-difference runs read those stretches and never the zeros of
-the rest (``numeric.segmented``, ``numeric.solve.banded_product``).
+the split into finite-difference runs (``numeric.segmented``) reads those stretches and never the
+zeros of the rest.
 """
 from __future__ import annotations
 
@@ -35,7 +35,6 @@ class System:
     rhs: np.ndarray
     arithmetic: str
     extents: tuple | None = None     # per diagonal of ab, the (j0, j1) column stretches written
-
 
     @property
     def size(self) -> int:

@@ -8,7 +8,9 @@ O(N_chain + N_core l (l + u)) time, O(N_core (2l + u + 1)) memory beyond ``ab``.
 Small systems use ``scipy.linalg.solve_banded`` directly. See docs/performance.md.
 :class:`SegmentedLU` keeps the factors for the many solves of iterative refinement
 (``numeric.refine``); :func:`narrow_rows` also tells the exact elimination where to split
-(``numeric.exact``).
+(``numeric.exact``). With ``flux`` a run of flux differences is solved in flux form instead
+(:class:`_FluxChain`: running sums, no factorization) and :meth:`SegmentedLU.refine` takes a
+refinement step with the residual in difference form, the solve of ``numeric.solve.solve_flux_float``.
 
 Main entry points: :class:`SegmentedLU`, :func:`solve_banded_segmented`.
 """
@@ -148,6 +150,7 @@ class _TridiagonalFactors:
     ``at`` reads y at some indices, ``fill`` writes y − Z x_links."""
 
     def __init__(self, dl: np.ndarray, d: np.ndarray, du: np.ndarray):
+        self.size = d.size
         self.sign = -1.0 if d.size and d[0] < 0 else 1.0
         if np.array_equal(dl, du):
             pd, pe, info = scipy.linalg.lapack.dpttrf(self.sign * d, self.sign * du)
@@ -211,7 +214,7 @@ class _FluxChain:
     two running sums and no elimination. The diagonal is not read: it is the sum of the two weights,
     to rounding (:meth:`of` checks that it is). Eliminating the stored float diagonal instead would
     solve a system whose row sums are that rounding, about eps E/h² per row, which the bar's
-    Green's function amplifies by up to N^{3/2} (10⁻⁷ at 10⁶ unknowns); in flux form the run keeps
+    Green's function amplifies (about 10⁻⁸ in u at 10⁶ unknowns); in flux form the run keeps
     its exact structure. The responses to the links, λ_j − 1 and −λ_j with λ_j = C_j / C_N, come
     from the one running sum C, so they add up to −1 to the last bit and their differences are the
     increments 1/w that C summed; they are kept only where the core reads them (:meth:`links_at`).
@@ -365,7 +368,6 @@ class SegmentedLU:
             if factors is None:
                 dl, dd, du = (_diagonal(ab, upper, o, s + (o < 0), t - (o > 0)) for o in (-1, 0, 1))
                 factors = _TridiagonalFactors(dl, dd, du)
-                factors.size = t - s
                 factors.condense([ab[upper + 1, s - 1] if col < s else ab[upper - 1, t] for col in links],
                                  [col < s for col in links])
             # Core rows that touch the run, and the run's columns they touch (A_re).

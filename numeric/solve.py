@@ -1,7 +1,9 @@
 """Solve an assembled banded system in its own arithmetic: float64, exact rationals or mpmath.
 
 * float64: ``numeric.segmented`` (tridiagonal runs factored apart, the banded core by LAPACK
-  gbtrf/gbtrs with row scaling; small systems by one ``scipy.linalg.solve_banded`` call).
+  gbtrf/gbtrs with row scaling; small systems by one ``scipy.linalg.solve_banded`` call);
+  :func:`solve_flux_float` for callers that read differences of u (finite-difference runs in flux
+  form, refinement with the residual in difference form).
 * exact: ``numeric.exact`` banded elimination with row interchanges over python-flint's ``fmpq``
   when it is installed, over ``fractions.Fraction`` otherwise, from both ends of the peridynamic
   region; exact result.
@@ -24,28 +26,6 @@ from .segmented import solve_banded_segmented
 def solve_float(system: System) -> np.ndarray:
     """float64 solve; ``system.ab`` is left intact."""
     return solve_banded_segmented(system.ab, system.lower, system.upper, system.rhs)
-
-
-def banded_product(ab: np.ndarray, lower: int, upper: int, x: np.ndarray, extents=None) -> np.ndarray:
-    """A x for A in the solve_banded layout ab[upper + i − j, j] = A[i, j], diagonal by diagonal,
-    each over the stretches the assembly wrote on it (``extents``, ``numeric.assemble.System``), or
-    without them over the stretch between its first and last nonzero (the wide diagonals of a
-    coupled system are nonzero only near its patches)."""
-    n = ab.shape[1]
-    out = np.zeros(n)
-    for d in range(lower + upper + 1):
-        shift = d - upper                       # row i = j + shift
-        lo, hi = max(0, -shift), min(n, n - shift)
-        if extents is not None:
-            spans = [(max(lo, j0), min(hi, j1)) for j0, j1 in extents[d]]
-        else:
-            mask = ab[d, lo:hi] != 0 if hi > lo else np.zeros(0, dtype=bool)
-            first = int(mask.argmax()) if mask.size else 0
-            spans = [(lo + first, hi - int(mask[::-1].argmax()))] if mask.size and mask[first] else []
-        for j0, j1 in spans:
-            if j1 > j0:
-                out[j0 + shift:j1 + shift] += ab[d, j0:j1] * x[j0:j1]
-    return out
 
 
 FLUX_STEPS = 2      # refinement steps of solve_flux_float

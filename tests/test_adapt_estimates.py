@@ -11,7 +11,6 @@ from pdcouple.adapt import loop
 from pdcouple.adapt.estimate import Bar, bond_flux, pd_rows, posterior, predicted
 from pdcouple.adapt.indicator import Indicator
 from pdcouple.loads import nodal_data
-from pdcouple.numeric.solve import banded_product
 
 DIP = "1 - (3/5)*exp(-400*(x - 17/10)**2)"
 
@@ -23,16 +22,6 @@ def _setup(E, load, bc, method, delta="1/16", m=4, traction=None):
     options = model.SolverOptions(delta_method="naive")
     n = int(3 / disc.h)
     return problem, disc, options, nodal_data(problem, disc.h, n, options)
-
-
-def test_banded_product_is_the_matrix_product():
-    problem, disc, options, data = _setup(DIP, "0", "mixed", "MSCM", traction=1)
-    trial = loop._problem_with(problem, ((Fraction(3, 2), Fraction(2)),))
-    from pdcouple.pipeline import _assemble
-    system = _assemble(trial, disc, model.geometry(trial, disc, options), data, options)
-    x = np.random.default_rng(1).standard_normal(system.size)
-    assert np.allclose(banded_product(system.ab, system.lower, system.upper, x), system.sparse() @ x,
-                       rtol=1e-13, atol=1e-13 * np.abs(system.ab).max())
 
 
 def test_flux_form_gives_the_pd_rows():
@@ -93,3 +82,25 @@ def test_prediction_is_close_where_delta_is_small_against_the_scale_of_E():
     ind = Indicator.build(problem, disc.h, disc.m)
     true, _ = loop.true_error(problem, disc)
     assert 0.9 <= predicted(ind, ()) / true <= 1.1
+
+
+@pytest.mark.parametrize("bc", ["mixed", "dirichlet"])
+def test_the_windowed_profile_is_the_whole_error_profile(bc):
+    """The estimate is held on the window where the flux varies; the profile on the whole grid starts
+    at 0, ends at 0 for Dirichlet, grows outside the window like F_total c (left) and −α c (right),
+    and its largest |e| is the one the window gives."""
+    problem, disc, options, data = _setup(DIP, "1" if bc == "dirichlet" else "0", bc, "MSCM",
+                                          traction=1 if bc == "mixed" else None)
+    patches = ((Fraction(13, 8), Fraction(15, 8)),)
+    trial = loop._problem_with(problem, patches)
+    u = loop.coupled_solution(trial, disc, options, data)[0]
+    placement = tuple((int(a / disc.h), int(b / disc.h)) for a, b in patches)
+    bar = Bar.of(data.E, data.fb, disc.h, u.size - 1, disc.m, bc, Indicator.build(problem, disc.h, disc.m).cubic_exact)
+    est, profile = posterior(u, bar, placement)
+    e, c = profile.full(), bar.compliance
+    p0, p1 = profile.p0, profile.p0 + profile.window.size - 1
+    assert e[0] == 0 and np.isclose(np.max(np.abs(e)), est, rtol=0, atol=0)
+    if bc == "dirichlet":
+        assert abs(e[-1]) <= 1e-12 * est
+    assert np.allclose(np.diff(e[:p0 + 1]), (profile.F_total - profile.alpha) * np.diff(c[:p0 + 1]), rtol=1e-9, atol=1e-18)
+    assert np.allclose(np.diff(e[p1:]), -profile.alpha * np.diff(c[p1:]), rtol=1e-9, atol=1e-18)

@@ -13,7 +13,7 @@ import scipy.linalg
 from pdcouple import model
 from pdcouple.loads import nodal_data
 from pdcouple.numeric.segmented import SegmentedLU, _FluxChain
-from pdcouple.numeric.solve import banded_product, solve_flux_float
+from pdcouple.numeric.solve import solve_flux_float
 from pdcouple.pipeline import _assemble, run, solve_on_grid, solve_reference
 
 DIP = "1 - (1/2)*exp(-400*(x - 17/10)**2)"
@@ -43,9 +43,6 @@ def test_extents_hold_every_nonzero_of_the_band(method, bc, m):
         for j0, j1 in spans:
             covered[d, j0:j1] = True
     assert not np.any((system.ab != 0) & ~covered)
-    x = np.random.default_rng(1).standard_normal(system.size)
-    assert np.allclose(banded_product(system.ab, system.lower, system.upper, x, system.extents),
-                       system.sparse() @ x, rtol=1e-13, atol=1e-9)
 
 
 @pytest.mark.parametrize("method", ["MSCM", "MDCM", "VHCM"])

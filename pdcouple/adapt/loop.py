@@ -3,10 +3,12 @@
 1. The indicator η = D_q on the local solution (``pdcouple.adapt.indicator``) gives an a priori error
    for any placement; :func:`pdcouple.adapt.placement.place` finds the shortest placement whose
    predicted error, times the calibration c, is at most τ / SAFETY; the first one is placed for
-   τ / (SAFETY · FIRST_MARGIN), since the leading Taylor terms and the interfaces, which η leaves
-   out, make the error up to about 1.7 times the prediction on the bundled and benchmark bars, so
-   that one solve confirms it (step 3 then finds a shorter one if the calibrated prediction says it
-   is more than a tenth shorter).
+   τ / (SAFETY · FIRST_MARGIN). Where δ is small against the scale of E the prediction is close
+   but low (what the leading Taylor terms and the interfaces leave out: 1.6 times on the benchmark
+   bar of docs/performance.md), and the margin lets one solve confirm the placement at a cost of a
+   few percent of its length; step 3 finds a shorter one when the calibrated prediction says it is
+   more than a tenth shorter. Where δ is not small (the bundled bar: the prediction is 8 times low)
+   the calibration does the work.
 2. That placement is solved (float64) and the a posteriori estimate at the coupled solution
    (``pdcouple.adapt.estimate.posterior``) computed; c becomes posterior / predicted, which
    corrects what the leading Taylor terms of η miss when δ is not small against the scale of E.
@@ -38,7 +40,6 @@ import time
 from dataclasses import dataclass
 from fractions import Fraction
 
-import numpy as np
 
 from pdcouple import model
 from pdcouple.symbolic.errors import InputError
