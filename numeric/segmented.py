@@ -414,8 +414,8 @@ class SegmentedLU:
         xc = self._solve(b[self.core], states)
         return xc if not self.runs else self._expand(xc, states, np.empty(self.n))
 
-    def _zero_sums(self, ab: np.ndarray) -> list:
-        """Per core interval, which of its rows sum to zero (to rounding)."""
+    def _row_sums(self, ab: np.ndarray) -> list:
+        """Per core interval, (the sums of its rows, which of them vanish to rounding), read once."""
         if self._zero_sum is None:
             self._zero_sum = []
             for c0, c1 in self.intervals:
@@ -424,7 +424,7 @@ class SegmentedLU:
                     a = ab[d, i0 + self.upper - d:i1 + self.upper - d]
                     total[i0 - c0:i1 - c0] += a
                     scale[i0 - c0:i1 - c0] += np.abs(a)
-                self._zero_sum.append(np.abs(total) <= FLUX_ROW_SUM_ULPS * np.finfo(float).eps * scale)
+                self._zero_sum.append((total, np.abs(total) <= FLUX_ROW_SUM_ULPS * np.finfo(float).eps * scale))
         return self._zero_sum
 
     def _diagonals(self, c0: int, c1: int):
@@ -447,21 +447,14 @@ class SegmentedLU:
         Dirichlet row) are summed plainly."""
         out = np.asarray(b, dtype=float)[self.core]
         p = 0
-        for (c0, c1), zero in zip(self.intervals, self._zero_sums(ab)):
+        for (c0, c1), (total, zero) in zip(self.intervals, self._row_sums(ab)):
             acc = np.zeros(c1 - c0)
             xi = x[c0:c1]
             for d, i0, i1 in self._diagonals(c0, c1):
                 o = self.upper - d
-                a = ab[d, i0 + o:i1 + o]
                 if o:
-                    acc[i0 - c0:i1 - c0] += a * (x[i0 + o:i1 + o] - xi[i0 - c0:i1 - c0])
-                else:
-                    diagonal = np.zeros(c1 - c0)
-                    diagonal[i0 - c0:i1 - c0] = a
+                    acc[i0 - c0:i1 - c0] += ab[d, i0 + o:i1 + o] * (x[i0 + o:i1 + o] - xi[i0 - c0:i1 - c0])
             if not zero.all():                  # Σ_j a_ij x_j = Σ_{j≠i} a_ij (x_j − x_i) + (Σ_j a_ij) x_i
-                total = np.zeros(c1 - c0)
-                for d, i0, i1 in self._diagonals(c0, c1):
-                    total[i0 - c0:i1 - c0] += ab[d, i0 + self.upper - d:i1 + self.upper - d]
                 acc += np.where(zero, 0.0, total * xi)
             out[p:p + c1 - c0] -= acc
             p += c1 - c0

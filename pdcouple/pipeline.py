@@ -62,8 +62,8 @@ def _factor_and_solve(system, options: SolverOptions, keep_factors: bool, need_s
 def solve_on_grid(problem: Problem, disc: Discretization, options: SolverOptions, data: NodalData,
                   flux: bool = False):
     """The method's float solution on the grid nodes (no Δ), from nodal data already built; with
-    ``flux`` the pair (u, u₀) of numeric.solve.solve_flux_float (finite-difference runs in flux
-    form, one correction step; u₀ before it)."""
+    ``flux`` the pair (u, u₁) of numeric.solve.solve_flux_float (finite-difference runs in flux
+    form, refinement in difference form; u₁ the iterate before its last step)."""
     from pdcouple.numeric.solve import solve_flux_float
     geo = geometry(problem, disc, options)
     system = _assemble(problem, disc, geo, data, options)

@@ -47,22 +47,28 @@ def _lambdified(expr: sp.Expr):
     return sp.lambdify(x, expr, modules="numpy")
 
 
+def numpy_callable(expr: sp.Expr):
+    """A float64 vectorised callable of x: a new array of the shape of its argument (a constant is
+    broadcast, and an expression that is x itself does not hand back its argument)."""
+    import numpy as np
+    f = _lambdified(expr)
+
+    def evaluate(t):
+        value = np.asarray(f(t), dtype=float)
+        if value is t or value.shape != np.shape(t):
+            return np.broadcast_to(value, np.shape(t)).copy()
+        return value
+    return evaluate
+
+
 class _Evaluators:
     """Callables of x for an expression: float64 (numpy), mpmath and exact rational."""
 
     text: str
 
     def numpy(self, expr: sp.Expr):
-        """A float64 vectorised callable of x (a new array of the shape of its argument)."""
-        import numpy as np
-        f = _lambdified(expr)
-
-        def evaluate(t):
-            value = np.asarray(f(t), dtype=float)
-            if value is t or value.shape != np.shape(t):
-                return np.broadcast_to(value, np.shape(t)).copy()
-            return value
-        return evaluate
+        """A float64 vectorised callable of x (:func:`numpy_callable`)."""
+        return numpy_callable(expr)
 
     def mpmath(self, expr: sp.Expr):
         return sp.lambdify(x, expr, modules="mpmath")

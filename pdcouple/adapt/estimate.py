@@ -272,8 +272,8 @@ def posterior(u: np.ndarray, bar: Bar, patches) -> tuple:
         return 0.0, windowed(np.zeros(0), 0, 0.0, bar.compliance, bar.bc)
     k0, k1 = int(rows[0]), int(rows[-1])                # the window of rows k0..k1
     hr = np.zeros(k1 - k0 + 1)
-    _flux_rows(hr, plain, k0, bond_flux, u, E, bar.h, m, local=True)
-    _flux_rows(hr, near, k0, bond_flux, u, E, bar.h, m, local=False)
+    _flux_rows(hr, plain, k0, u, E, bar.h, m, local=True)
+    _flux_rows(hr, near, k0, u, E, bar.h, m, local=False)
     hr[near - k0] -= hf * fbs[near]
     if edge.size:
         hr[edge - k0] = hf * (pd_rows(u, E, bar.h, m, edge) - fbs[edge])
@@ -282,10 +282,11 @@ def posterior(u: np.ndarray, bar: Bar, patches) -> tuple:
     return profile.max, profile
 
 
-def _flux_rows(hr: np.ndarray, rows: np.ndarray, k0: int, flux, u, E, h, m: int, local: bool) -> None:
-    """hr[k − k0] = G_{k−½} − G_{k+½} on the rows, G the flux (defect when ``local``) at their sections."""
+def _flux_rows(hr: np.ndarray, rows: np.ndarray, k0: int, u, E, h, m: int, local: bool) -> None:
+    """hr[k − k0] = G_{k−½} − G_{k+½} on the rows, G the bond flux (its defect when ``local``) at their
+    sections (:func:`bond_flux`)."""
     if not rows.size:
         return
     cuts = np.unique(np.concatenate((rows - 1, rows)))
-    values = flux(u, E, h, m, cuts, local=local)
+    values = bond_flux(u, E, h, m, cuts, local=local)
     hr[rows - k0] = values[np.searchsorted(cuts, rows - 1)] - values[np.searchsorted(cuts, rows)]

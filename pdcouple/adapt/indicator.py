@@ -152,8 +152,8 @@ def _antiderivative(f_expr):
 
 
 def _values(expr, xs: np.ndarray) -> np.ndarray:
-    from pdcouple.symbolic.manufactured import _lambdified
-    return np.broadcast_to(np.asarray(_lambdified(expr)(xs), dtype=float), xs.shape).copy()
+    from pdcouple.symbolic.manufactured import numpy_callable
+    return numpy_callable(expr)(xs)
 
 
 def _stress(problem, data, E_expr, f_expr, xs, Es) -> np.ndarray:
